@@ -1,0 +1,7 @@
+file(GLOB WILN_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
+foreach(src ${WILN_BENCH_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE wiln benchmark::benchmark wiln_options)
+  target_compile_definitions(${name} PRIVATE WILN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endforeach()

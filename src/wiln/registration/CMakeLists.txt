@@ -1,0 +1,2 @@
+file(GLOB WILN_REGISTRATION_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+wiln_add_module(registration SOURCES ${WILN_REGISTRATION_SOURCES} DEPS wiln_core nanoflann::nanoflann TBB::tbb)

@@ -1,0 +1,286 @@
+#include "wiln/registration/icp.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+#include "wiln/core/error.hpp"
+
+namespace wiln::registration {
+
+IcpConfig read_icp_config(config::Section reg) {
+  IcpConfig c;
+  c.reading_filters = make_reading_filters(reg, "reading_filters", table1_reading_filters());
+
+  auto ref = reg.child("reference");
+  {
+    auto sn = ref.child("surface_normals");
+    c.reference.normals.knn = sn.integer("knn", 15, 3, 200);
+    c.reference.normals.min_planarity_ratio = sn.number("min_planarity_ratio", 1e-4, 0.0, 1.0);
+    sn.finish();
+    c.reference.use_existing_normals = ref.flag("use_existing_normals", true);
+    const auto o = ref.numbers("sensor_origin", {0, 0, 0}, 3);
+    c.reference.sensor_origin = Eigen::Vector3f(static_cast<float>(o[0]), static_cast<float>(o[1]), static_cast<float>(o[2]));
+    ref.finish();
+  }
+
+  auto m = reg.child("matcher");
+  c.matcher.knn = m.integer("knn", 7, 1, 64);
+  c.matcher.epsilon = m.number("epsilon", 1.0, 0.0, 100.0);
+  c.matcher.max_distance = m.number("max_distance", 2.0, 1e-4, 1e4);
+  c.matcher.reuse_neighbours = m.flag("reuse_neighbours", true);
+  c.matcher.reuse_extra = m.integer("reuse_extra", 0, 0, 128);
+  c.matcher.reuse_margin = m.number("reuse_margin", 0.5, 0.0, 1e3);
+  m.finish();
+
+  auto of = reg.child("outlier_filter");
+  {
+    auto t = of.child("trimmed_distance");
+    c.trimmed_ratio = t.number("ratio", 0.7, 1e-6, 1.0);
+    t.finish();
+    of.finish();
+  }
+
+  auto em = reg.child("error_minimizer");
+  const std::string type = em.text("type", "point_to_plane", {"point_to_plane", "point_to_point"});
+  c.error_minimizer.type = type == "point_to_plane" ? ErrorMinimizerType::PointToPlane : ErrorMinimizerType::PointToPoint;
+  c.error_minimizer.force_4dof = em.flag("force_4dof", true);
+  em.finish();
+
+  auto tc = reg.child("transformation_checkers");
+  {
+    auto d = tc.child("differential");
+    c.transformation_checkers.min_diff_rotation = d.number("min_diff_rotation", 0.001, 1e-12, 10.0);
+    c.transformation_checkers.min_diff_translation = d.number("min_diff_translation", 0.01, 1e-12, 100.0);
+    c.transformation_checkers.smooth_length = d.integer("smooth_length", 2, 1, 100);
+    d.finish();
+    auto cn = tc.child("counter");
+    c.transformation_checkers.max_iterations = cn.integer("max_iterations", 40, 1, 100000);
+    cn.finish();
+    auto b = tc.child("bound");
+    c.transformation_checkers.bound_enabled = b.flag("enabled", true);
+    c.transformation_checkers.max_rotation = b.number("max_rotation", 1.0, 0.0, 10.0);
+    c.transformation_checkers.max_translation = b.number("max_translation", 5.0, 0.0, 1e6);
+    b.finish();
+    tc.finish();
+  }
+  reg.finish();
+  return c;
+}
+
+const char* to_string(StopReason r) {
+  switch (r) {
+    case StopReason::Converged: return "converged";
+    case StopReason::MaxIterations: return "max_iterations";
+    case StopReason::BoundExceeded: return "bound_exceeded";
+    case StopReason::NoMatches: return "no_matches";
+    case StopReason::TooFewPairs: return "too_few_pairs";
+    case StopReason::NotFinite: return "not_finite";
+    case StopReason::EmptyReading: return "empty_reading";
+  }
+  return "unknown";
+}
+
+Icp::Icp(IcpConfig config)
+    : config_(std::move(config)),
+      matcher_(config_.matcher),
+      outlier_filter_(config_.trimmed_ratio),
+      minimizer_(config_.error_minimizer) {
+  TransformationCheckers validate(config_.transformation_checkers);
+  (void)validate;
+}
+
+void Icp::set_reference(PointCloud reference) {
+  const bool need_normals = config_.error_minimizer.type == ErrorMinimizerType::PointToPlane;
+  reference_ = std::make_shared<const Reference>(std::move(reference), config_.reference, need_normals);
+  matcher_.reset();
+}
+
+void Icp::set_reference(std::shared_ptr<const Reference> reference) {
+  if (!reference) throw Error("set_reference: null reference");
+  reference_ = std::move(reference);
+  matcher_.reset();
+}
+
+const Reference& Icp::reference() const {
+  if (!reference_) throw Error("ICP has no reference");
+  return *reference_;
+}
+
+IcpResult Icp::register_reading(const PointCloud& reading, const Isometry3& prior) {
+  PointCloud filtered = reading;
+  filtered.drop_invalid(false);  // NaN / inf can never be matched; (0,0,0) is the readers' business
+  apply_filters(config_.reading_filters, filtered);
+  return register_filtered(filtered, prior);
+}
+
+IcpResult Icp::register_filtered(const PointCloud& reading, const Isometry3& prior) {
+  const auto t0 = std::chrono::steady_clock::now();
+  IcpResult res;
+  res.transform = prior;
+  res.reading_points = reading.size();
+  auto elapsed = [&] { return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count(); };
+  const Reference& ref = reference();
+  if (reading.empty()) {
+    res.stop_reason = StopReason::EmptyReading;
+    res.message = "the reading is empty after the reading filters";
+    res.time_ms = elapsed();
+    return res;
+  }
+  if (!reading.points().allFinite()) {
+    res.stop_reason = StopReason::NotFinite;
+    res.message = "the reading holds non-finite points";
+    res.time_ms = elapsed();
+    return res;
+  }
+  if (!prior.matrix().allFinite()) {
+    res.stop_reason = StopReason::NotFinite;
+    res.message = "the prior is not finite";
+    res.time_ms = elapsed();
+    return res;
+  }
+
+  // Work in the reference's centered frame: Tc = Tr(−μ)·T.
+  Isometry3 center = Isometry3::Identity();
+  center.translation() = -ref.mean();
+  Isometry3 Tc = center * prior;
+  const Eigen::Matrix3Xf& P = reading.points();
+  Eigen::Matrix3Xf Pc(3, P.cols());
+  auto transform_reading = [&](const Isometry3& T) {
+    const Eigen::Matrix3f R = T.linear().cast<float>();
+    const Eigen::Vector3f t = T.translation().cast<float>();
+    Pc.noalias() = R * P;
+    Pc.colwise() += t;
+  };
+
+  TransformationCheckers checkers(config_.transformation_checkers);
+  checkers.init(prior);
+  matcher_.reset();
+  Matches matches;
+  std::vector<float> weights;
+  const Eigen::MatrixXf* normals = ref.has_normals() ? &ref.cloud().descriptor(descriptor::kNormals) : nullptr;
+  const Eigen::MatrixXf* valid = ref.cloud().has(descriptor::kNormalValid) ? &ref.cloud().descriptor(descriptor::kNormalValid) : nullptr;
+  MinimizerInput in{&Pc, &ref.centered_points(), normals, valid, &matches, &weights};
+
+  auto match_and_weigh = [&]() -> std::size_t {
+    matcher_.match(ref.tree(), Pc, matches);
+    res.kd_searches += matcher_.stats().searches;
+    res.kd_reused += matcher_.stats().reused;
+    return outlier_filter_.compute(matches, weights);
+  };
+
+  bool stopped = false;
+  int it = 0;
+  while (!stopped) {
+    transform_reading(Tc);
+    if (match_and_weigh() == 0) {
+      res.stop_reason = StopReason::NoMatches;
+      res.message = "no reading point has a reference point within max_distance " +
+                    std::to_string(config_.matcher.max_distance) + " m";
+      res.iterations = it;
+      res.time_ms = elapsed();
+      return res;
+    }
+    const MinimizerOutput mo = minimizer_.minimize(in, true);
+    if (!mo.ok) {
+      res.stop_reason = StopReason::TooFewPairs;
+      res.message = mo.failure;
+      res.iterations = it;
+      res.time_ms = elapsed();
+      return res;
+    }
+    if (tracing_) {
+      IterationTrace tr;
+      tr.step_translation = mo.delta.translation().norm();
+      tr.step_rotation = rotation_angle(mo.delta.linear());
+      tr.pairs_kept = mo.pairs;
+      tr.mean_error = mo.weight_sum > 0 ? mo.weighted_abs_error / mo.weight_sum : 0;
+      std::vector<float> ranges;
+      float trim = 0;
+      for (Eigen::Index i = 0; i < matches.reading_size(); ++i)
+        for (int j = 0; j < matches.count[static_cast<size_t>(i)]; ++j)
+          if (weights[static_cast<size_t>(i) * matches.knn + j] > 0) {
+            trim = std::max(trim, matches.sq_distance[static_cast<size_t>(i) * matches.knn + j]);
+            ranges.push_back(P.col(i).norm());
+          }
+      if (!ranges.empty()) {
+        std::nth_element(ranges.begin(), ranges.begin() + static_cast<std::ptrdiff_t>(ranges.size() / 2), ranges.end());
+        tr.kept_median_range = ranges[ranges.size() / 2];
+      }
+      tr.trim_distance = std::sqrt(trim);
+      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(mo.normal_matrix, Eigen::EigenvaluesOnly);
+      tr.eigenvalues = es.eigenvalues();
+      res.trace.push_back(tr);
+    }
+    Tc = mo.delta * Tc;
+    // Keep the rotation orthonormal over many compositions.
+    Tc.linear() = orthonormalized(Tc.linear());
+    ++it;
+    const Isometry3 T = center.inverse() * Tc;
+    if (tracing_) res.trace.back().estimate = T;
+    switch (checkers.check(T, it)) {
+      case CheckStatus::Continue:
+        break;
+      case CheckStatus::Converged:
+        res.stop_reason = StopReason::Converged;
+        stopped = true;
+        break;
+      case CheckStatus::MaxIterations:
+        res.stop_reason = StopReason::MaxIterations;
+        res.message = "stopped by the counter checker after " + std::to_string(it) + " iterations";
+        stopped = true;
+        break;
+      case CheckStatus::BoundExceeded: {
+        std::ostringstream os;
+        os << "the estimate moved " << checkers.last_translation_from_prior() << " m / "
+           << checkers.last_rotation_from_prior() << " rad from the prior, beyond the bound checker's limits ("
+           << config_.transformation_checkers.max_translation << " m / " << config_.transformation_checkers.max_rotation
+           << " rad)";
+        res.stop_reason = StopReason::BoundExceeded;
+        res.message = os.str();
+        res.iterations = it;
+        res.transform = prior;  // a rejected estimate is not returned as if usable
+        res.time_ms = elapsed();
+        return res;
+      }
+      case CheckStatus::NotFinite:
+        res.stop_reason = StopReason::NotFinite;
+        res.message = "the estimate became non-finite";
+        res.iterations = it;
+        res.transform = prior;
+        res.time_ms = elapsed();
+        return res;
+    }
+  }
+  res.iterations = it;
+  res.converged = res.stop_reason == StopReason::Converged;
+  res.transform = center.inverse() * Tc;
+
+  // Diagnostics at the solution: one more matching pass, errors and normal matrix without an update.
+  transform_reading(Tc);
+  match_and_weigh();
+  const MinimizerOutput at = minimizer_.minimize(in, false);
+  res.pairs = at.pairs;
+  res.residual = at.weight_sum > 0 ? at.weighted_abs_error / at.weight_sum : 0.0;
+  std::size_t matched_points = 0;
+  for (Eigen::Index i = 0; i < matches.reading_size(); ++i) {
+    for (int j = 0; j < matches.count[static_cast<size_t>(i)]; ++j)
+      if (weights[static_cast<size_t>(i) * matches.knn + j] > 0) {
+        ++matched_points;
+        break;
+      }
+  }
+  res.overlap = static_cast<double>(matched_points) / static_cast<double>(reading.size());
+  if (at.normal_matrix.size() > 0) {
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(at.normal_matrix);
+    res.eigenvalues = es.eigenvalues();
+    res.eigenvectors = es.eigenvectors();
+  }
+  if (res.converged) res.message = "converged after " + std::to_string(it) + " iterations";
+  res.time_ms = elapsed();
+  return res;
+}
+
+}  // namespace wiln::registration

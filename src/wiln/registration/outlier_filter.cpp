@@ -1,0 +1,42 @@
+#include "wiln/registration/outlier_filter.hpp"
+
+#include <algorithm>
+
+#include "wiln/core/error.hpp"
+
+namespace wiln::registration {
+
+TrimmedDistanceOutlierFilter::TrimmedDistanceOutlierFilter(double ratio) : ratio_(ratio) {
+  if (!(ratio > 0.0 && ratio <= 1.0)) throw ConfigError("trimmed distance outlier filter: ratio must be in (0, 1]");
+}
+
+std::size_t TrimmedDistanceOutlierFilter::compute(const Matches& matches, std::vector<float>& weights) const {
+  const std::size_t slots = matches.sq_distance.size();
+  weights.assign(slots, 0.0f);
+  scratch_.clear();
+  const int k = matches.knn;
+  for (Eigen::Index i = 0; i < matches.reading_size(); ++i)
+    for (int j = 0; j < matches.count[static_cast<size_t>(i)]; ++j)
+      scratch_.push_back(matches.sq_distance[static_cast<size_t>(i) * k + j]);
+  if (scratch_.empty()) return 0;
+  float limit;
+  if (ratio_ >= 1.0) {
+    limit = *std::max_element(scratch_.begin(), scratch_.end());
+  } else {
+    const auto nth = scratch_.begin() + static_cast<std::ptrdiff_t>(static_cast<double>(scratch_.size()) * ratio_);
+    std::nth_element(scratch_.begin(), nth, scratch_.end());
+    limit = *nth;
+  }
+  std::size_t kept = 0;
+  for (Eigen::Index i = 0; i < matches.reading_size(); ++i)
+    for (int j = 0; j < matches.count[static_cast<size_t>(i)]; ++j) {
+      const size_t s = static_cast<size_t>(i) * k + j;
+      if (matches.sq_distance[s] <= limit) {
+        weights[s] = 1.0f;
+        ++kept;
+      }
+    }
+  return kept;
+}
+
+}  // namespace wiln::registration

@@ -1,0 +1,2 @@
+file(GLOB WILN_CORE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+wiln_add_test(wiln_core_tests SOURCES ${WILN_CORE_TESTS} DEPS wiln_core LABELS core)
