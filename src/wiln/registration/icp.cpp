@@ -40,6 +40,14 @@ IcpConfig read_icp_config(config::Section reg) {
     auto t = of.child("trimmed_distance");
     c.trimmed_ratio = t.number("ratio", 0.7, 1e-6, 1.0);
     t.finish();
+    if (of.has("surface_normal")) {
+      auto sn = of.child("surface_normal");
+      c.normal_max_angle = sn.number("max_angle", 0.42, 1e-6, M_PI / 2);
+      c.reading_normal_knn = sn.integer("knn", 12, 3, 200);
+      sn.finish();
+    } else {
+      of.raw("surface_normal");
+    }
     of.finish();
   }
 
@@ -88,6 +96,7 @@ Icp::Icp(IcpConfig config)
       matcher_(config_.matcher),
       outlier_filter_(config_.trimmed_ratio),
       minimizer_(config_.error_minimizer) {
+  if (config_.normal_max_angle > 0) normal_filter_.emplace(config_.normal_max_angle, config_.reading_normal_knn);
   TransformationCheckers validate(config_.transformation_checkers);
   (void)validate;
 }
@@ -164,11 +173,29 @@ IcpResult Icp::register_filtered(const PointCloud& reading, const Isometry3& pri
   const Eigen::MatrixXf* valid = ref.cloud().has(descriptor::kNormalValid) ? &ref.cloud().descriptor(descriptor::kNormalValid) : nullptr;
   MinimizerInput in{&Pc, &ref.centered_points(), normals, valid, &matches, &weights};
 
+  // Reading normals (sensor frame) for the surface-normal outlier filter, computed once per reading.
+  Eigen::Matrix3Xf reading_normals, reading_normals_c;
+  if (normal_filter_) {
+    if (!normals) throw Error("the surface normal outlier filter needs reference normals (point_to_plane)");
+    PointCloud tmp(reading.points());
+    KdTree rtree(tmp.points());
+    SurfaceNormalOptions so;
+    so.knn = normal_filter_->knn();
+    compute_surface_normals(tmp, rtree, so);
+    reading_normals = tmp.descriptor(descriptor::kNormals);
+  }
+
   auto match_and_weigh = [&]() -> std::size_t {
     matcher_.match(ref.tree(), Pc, matches);
     res.kd_searches += matcher_.stats().searches;
     res.kd_reused += matcher_.stats().reused;
-    return outlier_filter_.compute(matches, weights);
+    const std::size_t kept = outlier_filter_.compute(matches, weights);
+    if (!normal_filter_ || kept == 0) return kept;
+    reading_normals_c.noalias() = Tc.linear().cast<float>() * reading_normals;
+    normal_filter_->apply(matches, reading_normals_c, *normals, weights);
+    std::size_t n = 0;
+    for (float w : weights) n += w > 0;
+    return n;
   };
 
   bool stopped = false;

@@ -6,6 +6,7 @@
 // Failures (no matches, a bound violation, a non-finite estimate, too few pairs) are reported in the
 // result, never thrown and never returned as if they were a transform to use: check IcpResult::usable().
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "wiln/core/config.hpp"
@@ -25,6 +26,9 @@ struct IcpConfig {
   ReferenceOptions reference;
   MatcherOptions matcher;
   double trimmed_ratio = 0.7;  // η_d
+  // Optional surface-normal outlier filter (max_angle rad, reading-normal knn); off when max_angle == 0.
+  double normal_max_angle = 0.0;
+  int reading_normal_knn = 12;
   ErrorMinimizerOptions error_minimizer;
   TransformationCheckerOptions transformation_checkers;
 };
@@ -90,6 +94,7 @@ class Icp {
   std::shared_ptr<const Reference> reference_;
   KdTreeMatcher matcher_;
   TrimmedDistanceOutlierFilter outlier_filter_;
+  std::optional<SurfaceNormalOutlierFilter> normal_filter_;
   ErrorMinimizer minimizer_;
   bool tracing_ = false;
 };

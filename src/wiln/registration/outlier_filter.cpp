@@ -1,6 +1,7 @@
 #include "wiln/registration/outlier_filter.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 #include "wiln/core/error.hpp"
 
@@ -37,6 +38,23 @@ std::size_t TrimmedDistanceOutlierFilter::compute(const Matches& matches, std::v
       }
     }
   return kept;
+}
+
+SurfaceNormalOutlierFilter::SurfaceNormalOutlierFilter(double max_angle, int knn)
+    : max_angle_(max_angle), min_cos_(static_cast<float>(std::cos(max_angle))), knn_(knn) {
+  if (!(max_angle > 0 && max_angle <= M_PI / 2)) throw ConfigError("surface normal outlier filter: max_angle must be in (0, π/2]");
+  if (knn < 3) throw ConfigError("surface normal outlier filter: knn must be ≥ 3");
+}
+
+void SurfaceNormalOutlierFilter::apply(const Matches& m, const Eigen::Matrix3Xf& rn, const Eigen::MatrixXf& qn,
+                                       std::vector<float>& weights) const {
+  for (Eigen::Index i = 0; i < m.reading_size(); ++i)
+    for (int j = 0; j < m.count[static_cast<size_t>(i)]; ++j) {
+      const size_t s = static_cast<size_t>(i) * m.knn + j;
+      if (weights[s] <= 0) continue;
+      const float c = std::abs(rn.col(i).dot(qn.col(m.reference[s])));
+      if (!(c >= min_cos_)) weights[s] = 0.0f;
+    }
 }
 
 }  // namespace wiln::registration

@@ -20,4 +20,22 @@ class TrimmedDistanceOutlierFilter {
   mutable std::vector<float> scratch_;
 };
 
+// Surface-normal outlier filter (libpointmatcher's SurfaceNormalOutlierFilter; not in Table 1): a pair is
+// rejected when the reading point's normal and the reference normal differ by more than max_angle (normals
+// are sign-ambiguous: |cos| is compared). Needs reading normals, computed once per reading.
+class SurfaceNormalOutlierFilter {
+ public:
+  SurfaceNormalOutlierFilter(double max_angle, int knn);
+  double max_angle() const { return max_angle_; }
+  int knn() const { return knn_; }
+  // Multiplies `weights` by 0 where the normals disagree. reading_normals: 3×N in the reference frame.
+  void apply(const Matches& matches, const Eigen::Matrix3Xf& reading_normals, const Eigen::MatrixXf& reference_normals,
+             std::vector<float>& weights) const;
+
+ private:
+  double max_angle_;
+  float min_cos_;
+  int knn_;
+};
+
 }  // namespace wiln::registration
