@@ -111,7 +111,13 @@ int run_register(const RegisterArgs& a) {
     std::cout << "transform (reading -> reference):\n" << format_matrix(r.transform, 7);
     std::cout << std::setprecision(4) << "stop: " << to_string(r.stop_reason) << ", iterations " << out.total_iterations
               << ", residual " << r.residual << " m, overlap " << r.overlap << ", pairs " << r.pairs << "\n";
-    std::cout << "time: registration " << out.time_ms << " ms, reference preparation " << prep_ms << " ms\n";
+    std::int64_t searches = 0, reused = 0;
+    for (const auto& st : out.stages) {
+      searches += st.kd_searches;
+      reused += st.kd_reused;
+    }
+    std::cout << "time: registration " << out.time_ms << " ms, reference preparation " << prep_ms
+              << " ms; kd-tree searches " << searches << ", answered from the neighbour cache " << reused << "\n";
     if (err)
       std::cout << "error against " << a.truth << ": " << std::setprecision(3) << err->translation * 100.0
                 << " cm, " << err->rotation * 180.0 / M_PI << " deg\n";
