@@ -26,6 +26,7 @@ registration:                      # §3.2, Fig. 3: the ICP chain
     reuse_neighbours: true         # exact neighbour reuse between iterations (docs/registration.md)
     reuse_extra: 0                 # extra cached neighbours per point; 0 = max(4, n_m)
     reuse_margin: 0.5              # search radius beyond d_max kept in the cache (m)
+    reuse_max_step: 0.05           # points that moved more in the last iteration skip building the cache (m)
   outlier_filter:
     trimmed_distance:
       ratio: 0.7                   # η_d: share of the closest pairs kept

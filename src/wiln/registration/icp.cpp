@@ -33,6 +33,7 @@ IcpConfig read_icp_config(config::Section reg) {
   c.matcher.reuse_neighbours = m.flag("reuse_neighbours", true);
   c.matcher.reuse_extra = m.integer("reuse_extra", 0, 0, 128);
   c.matcher.reuse_margin = m.number("reuse_margin", 0.5, 0.0, 1e3);
+  c.matcher.reuse_max_step = m.number("reuse_max_step", 0.05, 0.0, 1e3);
   m.finish();
 
   auto of = reg.child("outlier_filter");

@@ -28,6 +28,7 @@ KdTreeMatcher::KdTreeMatcher(const MatcherOptions& options) : options_(options) 
 
 void KdTreeMatcher::reset() {
   cache_valid_.assign(cache_valid_.size(), 0);
+  have_previous_ = false;
 }
 
 void KdTreeMatcher::match(const KdTree& tree, const Eigen::Matrix3Xf& reading, Matches& out) {
@@ -41,6 +42,8 @@ void KdTreeMatcher::match(const KdTree& tree, const Eigen::Matrix3Xf& reading, M
   const float radius = reuse ? dmax + margin : dmax;
   const float eps = static_cast<float>(options_.epsilon);
   const KdTree::Points& P = tree.points();
+  const float max_step2 = static_cast<float>(options_.reuse_max_step * options_.reuse_max_step);
+  const bool have_previous = have_previous_;
 
   out.knn = k;
   out.reference.resize(static_cast<size_t>(n) * k);
@@ -48,6 +51,7 @@ void KdTreeMatcher::match(const KdTree& tree, const Eigen::Matrix3Xf& reading, M
   out.count.resize(static_cast<size_t>(n));
 
   if (static_cast<Eigen::Index>(cache_valid_.size()) != n) {
+    have_previous_ = false;
     anchor_.resize(3, n);
     cache_idx_.assign(static_cast<size_t>(n) * m, 0);
     cache_d2_.assign(static_cast<size_t>(n) * m, 0.0f);
@@ -102,6 +106,11 @@ void KdTreeMatcher::match(const KdTree& tree, const Eigen::Matrix3Xf& reading, M
           oi[pos] = ci[j];
           if (found < k) ++found;
         }
+      } else if (reuse && have_previous && (p - previous_.col(i)).squaredNorm() > max_step2) {
+        // Still taking large steps: a plain n_m search, no cache.
+        ++local_search;
+        found = tree.knn(p.data(), k, dmax, eps, oi, od);
+        cache_valid_[static_cast<size_t>(i)] = 0;
       } else {
         ++local_search;
         const int got = tree.knn(p.data(), m, radius, eps, ci, cd);
@@ -120,6 +129,10 @@ void KdTreeMatcher::match(const KdTree& tree, const Eigen::Matrix3Xf& reading, M
     searches += local_search;
     reused += local_reuse;
   });
+  if (reuse) {
+    previous_ = reading;
+    have_previous_ = true;
+  }
   stats_.searches = searches.load();
   stats_.reused = reused.load();
 }

@@ -27,6 +27,9 @@ struct MatcherOptions {
   bool reuse_neighbours = true;
   int reuse_extra = 0;            // M − n_m; 0 = automatic (max(4, n_m))
   double reuse_margin = 0.5;      // R − d_max, metres
+  // A point that moved more than this in the last iteration is searched for its n_m neighbours only, without
+  // building the cache: the next step would likely break the certificate anyway (large early ICP steps).
+  double reuse_max_step = 0.05;   // metres
 };
 
 // Pairs for reading point i are at [i*knn, i*knn + count[i]) in `reference` / `sq_distance`.
@@ -58,8 +61,11 @@ class KdTreeMatcher {
  private:
   MatcherOptions options_;
   int m_ = 0;  // cached neighbours per point
-  // Cache, per reading point: anchor position, M indices and squared distances from the anchor, count.
+  // Cache, per reading point: anchor position, M indices and squared distances from the anchor, count;
+  // and the position at the previous match() (its step decides whether building the cache is worth it).
   Eigen::Matrix3Xf anchor_;
+  Eigen::Matrix3Xf previous_;
+  bool have_previous_ = false;
   std::vector<std::uint32_t> cache_idx_;
   std::vector<float> cache_d2_;
   std::vector<std::uint8_t> cache_count_;

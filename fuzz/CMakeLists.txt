@@ -1,0 +1,23 @@
+# libFuzzer harnesses, one per reader (clang only): cmake -DWILN_BUILD_FUZZ=ON with CXX=clang++.
+# The reader sources are compiled again here with coverage + ASan + UBSan instrumentation, so the fuzzers do
+# not depend on how wiln_core itself was built. Run them with scripts/fuzz.
+if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  message(FATAL_ERROR "WILN_BUILD_FUZZ needs clang (CXX=clang++): libFuzzer is part of clang")
+endif()
+
+set(WILN_FUZZ_FLAGS -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                    -fno-omit-frame-pointer -g -O1)
+file(GLOB WILN_FUZZ_IO_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/wiln/core/io/*.cpp)
+add_library(wiln_io_fuzz STATIC ${WILN_FUZZ_IO_SOURCES} ${PROJECT_SOURCE_DIR}/src/wiln/core/point_cloud.cpp
+                                ${PROJECT_SOURCE_DIR}/src/wiln/core/error.cpp)
+target_include_directories(wiln_io_fuzz PUBLIC ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(wiln_io_fuzz PUBLIC Eigen3::Eigen PRIVATE wiln_options)
+target_compile_options(wiln_io_fuzz PRIVATE ${WILN_FUZZ_FLAGS})
+
+foreach(fmt ply pcd vtk csv kitti)
+  add_executable(fuzz_${fmt} fuzz_reader.cpp)
+  target_compile_definitions(fuzz_${fmt} PRIVATE WILN_FUZZ_FORMAT_${fmt})
+  target_compile_options(fuzz_${fmt} PRIVATE ${WILN_FUZZ_FLAGS})
+  target_link_options(fuzz_${fmt} PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_libraries(fuzz_${fmt} PRIVATE wiln_io_fuzz wiln_options)
+endforeach()
