@@ -2,6 +2,9 @@
 #   WILN_WITH_BASELINES=1 ./scripts/install-deps
 #   cmake -S . -B build -DWILN_BUILD_BASELINES=ON && cmake --build build --target bench_baselines
 #   ./build/bench/baselines/bench_baselines
+# Debian's VTK (pulled in by PCL's config) names MPI::MPI_C in its link interface.
+enable_language(C)
+find_package(MPI COMPONENTS C)
 find_package(PCL 1.13 REQUIRED COMPONENTS common kdtree features registration)
 find_package(Open3D REQUIRED)
 find_package(OpenMP)
