@@ -1,0 +1,196 @@
+// The report's qualitative findings must appear in the simulator (issue 5):
+//  - §5.2 / §6.1: on path A's trail corridors registration is less constrained along the direction of travel
+//    than on path C's forest road, measured with the report's own perturbation metric, computed here with a
+//    small point-to-plane error (sim must not depend on wiln's registration code).
+// (The smallest eigenvalue of Σ n nᵀ does NOT show the effect in the simulator: docs/sim.md, "Findings".)
+//  - §5.3 / Fig. 15–16: after snow accumulation the scan overlap with the teach-time map (points within
+//    0.5 m) drops far more near the cabin, where the drift changes the terrain's steepness, than on a trail.
+#include <gtest/gtest.h>
+
+#include <Eigen/Eigenvalues>
+#include <cmath>
+#include <unordered_map>
+
+#include "shared_world.hpp"
+#include "wiln/sim/lidar.hpp"
+#include "wiln/sim/scene.hpp"
+#include "wiln/sim/weather.hpp"
+
+namespace wiln::sim {
+namespace {
+
+struct KeyHash {
+  size_t operator()(const Eigen::Vector3i& k) const {
+    return static_cast<size_t>(k.x()) * 73856093u ^ static_cast<size_t>(k.y()) * 19349663u ^ static_cast<size_t>(k.z()) * 83492791u;
+  }
+};
+using VoxelMap = std::unordered_map<Eigen::Vector3i, std::vector<Eigen::Vector3d>, KeyHash>;
+
+Eigen::Vector3i key(const Eigen::Vector3d& p, double cell) {
+  return (p / cell).array().floor().cast<int>();
+}
+
+// §5.2's metric: a scan registered to a map built from nearby poses, perturbed along the direction of travel
+// by −6..6 m; the standard deviation of the (truncated) point-to-plane error over the perturbations. A flat
+// error function (low σ) means weak longitudinal constraint.
+double perturbation_sd(const World& w, const Scene& scene, const Path& path, double s) {
+  Lidar lidar(LidarConfig{}, 1, Eigen::Matrix<double, 6, 1>((Eigen::Matrix<double, 6, 1>() << -1.065, -0.76, 0, 1.065, 0.76, 0.85).finished()));
+  auto pose_at = [&](double a) {
+    const Eigen::Vector2d q = path.at(a);
+    return Isometry3(from_xyz_rpy(q.x(), q.y(), w.ground_height(q), 0, 0, path.heading_at(a)));
+  };
+  auto world_points = [&](double a, double cell) {
+    const Isometry3 T = pose_at(a) * lidar.extrinsic();
+    const PointCloud c = lidar.sweep(scene, 0, [&](double) { return pose_at(a); });
+    VoxelMap sub;
+    std::vector<Eigen::Vector3d> out;
+    for (PointCloud::Index i = 0; i < c.size(); ++i) {
+      if (c.point(i).norm() > 40) continue;
+      const Eigen::Vector3d p = T * c.point(i).cast<double>();
+      auto& v = sub[key(p, cell)];
+      if (v.empty()) v.push_back(p), out.push_back(p);
+    }
+    return out;
+  };
+  // Map: teach sweeps every 3 m around s; normals by PCA in 0.6 m.
+  std::vector<Eigen::Vector3d> map;
+  for (double a = s - 8; a <= s + 8; a += 4) {
+    const auto p = world_points(a, 0.2);
+    map.insert(map.end(), p.begin(), p.end());
+  }
+  const double r = 0.6;
+  VoxelMap grid;
+  for (const auto& p : map) grid[key(p, r)].push_back(p);
+  std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> mp;  // point, normal
+  for (const auto& p : map) {
+    const Eigen::Vector3i k = key(p, r);
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+    int n = 0;
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          auto it = grid.find(k + Eigen::Vector3i(dx, dy, dz));
+          if (it == grid.end()) continue;
+          for (const auto& q : it->second)
+            if ((q - p).squaredNorm() < r * r) mean += q, cov += q * q.transpose(), ++n;
+        }
+    if (n < 5) continue;
+    mean /= n;
+    cov = cov / n - mean * mean.transpose();
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
+    mp.emplace_back(p, es.eigenvectors().col(0));
+  }
+  const double cell = 1.0;
+  std::unordered_map<Eigen::Vector3i, std::vector<int>, KeyHash> nn;
+  for (int i = 0; i < static_cast<int>(mp.size()); ++i) nn[key(mp[i].first, cell)].push_back(i);
+  // Scan from a repeat pose 1.5 m further on, downsampled to 0.5 m.
+  const auto scan = world_points(s + 1.5, 0.8);
+  const Eigen::Vector2d h(std::cos(path.heading_at(s + 1.5)), std::sin(path.heading_at(s + 1.5)));
+  std::vector<double> errs;
+  for (double d = -6; d <= 6 + 1e-9; d += 0.5) {
+    const Eigen::Vector3d off(d * h.x(), d * h.y(), 0);
+    double sum = 0;
+    for (const auto& p0 : scan) {
+      const Eigen::Vector3d p = p0 + off;
+      const Eigen::Vector3i k = key(p, cell);
+      double best = 4.0;  // d_max = 2 m (Table 1), squared
+      int bi = -1;
+      for (int dz = -1; dz <= 1; ++dz)
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx) {
+            auto it = nn.find(k + Eigen::Vector3i(dx, dy, dz));
+            if (it == nn.end()) continue;
+            for (int i : it->second) {
+              const double d2 = (mp[i].first - p).squaredNorm();
+              if (d2 < best) best = d2, bi = i;
+            }
+          }
+      sum += bi < 0 ? 2.0 : std::min(2.0, std::abs(mp[bi].second.dot(p - mp[bi].first)));
+    }
+    errs.push_back(sum / static_cast<double>(scan.size()));
+  }
+  double m = 0, m2 = 0;
+  for (double e : errs) m += e, m2 += e * e;
+  m /= static_cast<double>(errs.size());
+  return std::sqrt(m2 / static_cast<double>(errs.size()) - m * m);
+}
+
+TEST(SimFindings, PerturbationErrorIsFlatterInTrailCorridors) {
+  const World& w = shared_world();
+  const Scene scene(w);
+  EXPECT_GT(scene.triangle_count(), 1000000u);
+  const Eigen::Vector2d g = w.paths.place("garage").position;
+  const auto z = static_cast<float>(w.ground_height(g));
+  EXPECT_NEAR(scene.cast(Eigen::Vector3f(g.x(), g.y(), z + 5), Eigen::Vector3f(0, 0, -1), 100), 5.0f, 0.01f);
+  double trail = 0, road = 0;
+  const int n = 3;
+  for (int k = 0; k < n; ++k) {
+    const double t = perturbation_sd(w, scene, w.paths.a, w.paths.shared_length + 80 + k * 240.0);
+    const double r = perturbation_sd(w, scene, w.paths.c, 75 + k * 50.0);
+    std::printf("  pose %d: trail %.4f road %.4f\n", k, t, r);
+    trail += t / n;
+    road += r / n;
+  }
+  std::printf("perturbation sd: trail %.4f, road %.4f\n", trail, road);
+  RecordProperty("trail_sd", std::to_string(trail));
+  RecordProperty("road_sd", std::to_string(road));
+  EXPECT_LT(trail, 0.85 * road);
+}
+
+// Fraction of a sweep at arc `s` of path B in world `after` lying within 0.5 m of the teach map (three
+// sweeps at s − 4, s, s + 4 in world `before`), like the report's §5.3 overlap.
+double overlap(const World& before, const Scene& s0, const World& after, const Scene& s1, double s) {
+  Lidar lidar(LidarConfig{}, 1, Eigen::Matrix<double, 6, 1>((Eigen::Matrix<double, 6, 1>() << -1.065, -0.76, 0, 1.065, 0.76, 0.85).finished()));
+  const Path& b = before.paths.b;
+  auto points = [&](const World& w, const Scene& sc, double a) {
+    const Eigen::Vector2d q = b.at(a);
+    const Isometry3 base = from_xyz_rpy(q.x(), q.y(), w.ground_height(q), 0, 0, b.heading_at(a));
+    const PointCloud c = lidar.sweep(sc, 0, [&](double) { return base; });
+    std::vector<Eigen::Vector3d> out;
+    for (PointCloud::Index i = 0; i < c.size(); ++i)
+      if (c.point(i).norm() < 40) out.push_back(base * lidar.extrinsic() * c.point(i).cast<double>());
+    return out;
+  };
+  VoxelMap map;
+  for (double d : {-4.0, 0.0, 4.0})
+    for (const auto& p : points(before, s0, s + d)) map[key(p, 0.5)].push_back(p);
+  const auto scan = points(after, s1, s + 1.0);
+  int hit = 0;
+  for (const auto& p : scan) {
+    const Eigen::Vector3i k = key(p, 0.5);
+    bool found = false;
+    for (int dz = -1; dz <= 1 && !found; ++dz)
+      for (int dy = -1; dy <= 1 && !found; ++dy)
+        for (int dx = -1; dx <= 1 && !found; ++dx) {
+          auto it = map.find(k + Eigen::Vector3i(dx, dy, dz));
+          if (it == map.end()) continue;
+          for (const auto& q : it->second)
+            if ((q - p).squaredNorm() < 0.25) {
+              found = true;
+              break;
+            }
+        }
+    hit += found;
+  }
+  return static_cast<double>(hit) / static_cast<double>(std::max<size_t>(1, scan.size()));
+}
+
+TEST(SimFindings, AccumulationCutsOverlapMostNearTheCabin) {
+  const World& before = shared_world();
+  World after = before;
+  apply_accumulation(after, 4.0, WeatherConfig{});
+  const Scene s0(before), s1(after);
+  const double L = before.paths.b.length(), shared = before.paths.shared_length;
+  const double trail_teach = overlap(before, s0, before, s0, shared + 100);
+  const double trail = 0.5 * (overlap(before, s0, after, s1, shared + 100) + overlap(before, s0, after, s1, shared + 250));
+  const double cabin = 0.5 * (overlap(before, s0, after, s1, L - 15) + overlap(before, s0, after, s1, L - 35));
+  std::printf("overlap: trail teach %.3f, after 4 days: trail %.3f, cabin %.3f\n", trail_teach, trail, cabin);
+  RecordProperty("trail_overlap", std::to_string(trail));
+  RecordProperty("cabin_overlap", std::to_string(cabin));
+  EXPECT_GT(trail_teach, 0.9);        // the same world overlaps itself (noise, other positions)
+  EXPECT_LT(cabin, trail - 0.15);     // the cabin's drift changes the scene most (§5.3, run R9)
+}
+
+}  // namespace
+}  // namespace wiln::sim
