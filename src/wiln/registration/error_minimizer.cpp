@@ -6,6 +6,8 @@
 #include <Eigen/QR>
 #include <Eigen/SVD>
 #include <cmath>
+#include <string>
+#include <type_traits>
 
 namespace wiln::registration {
 
@@ -94,68 +96,62 @@ MinimizerOutput ErrorMinimizer::minimize(const MinimizerInput& in, bool solve_up
   if (options_.type == ErrorMinimizerType::PointToPlane) {
     const auto& N = *in.normals;
     const Eigen::MatrixXf* valid = in.normal_valid;
-    auto finish = [&](auto& eq) {
+    // One path for 6-DOF and 4-DOF: D unknowns, the row F of a pair, and the update from the solution x.
+    auto point_to_plane = [&](auto dim, auto row, auto update) {
+      constexpr int D = decltype(dim)::value;
+      const auto eq = accumulate<D>(in, [&](const Eigen::Vector3d& p, std::uint32_t qi, Eigen::Matrix<double, D, 1>& F, double& r) {
+        if (valid && (*valid)(0, qi) <= 0) return false;
+        const Eigen::Vector3d n = N.col(qi).cast<double>();
+        r = (p - Q.col(qi).cast<double>()).dot(n);
+        row(p, n, F);
+        return true;
+      });
       out.normal_matrix = eq.A;
       out.weighted_squared_error = eq.sq;
       out.weighted_abs_error = eq.abs;
       out.weight_sum = eq.w;
       out.pairs = eq.pairs;
+      if (eq.pairs < static_cast<std::size_t>(D)) {
+        out.failure = "fewer than " + std::to_string(D) + " pairs with a valid normal";
+        return out;
+      }
+      if (!solve_update) {
+        out.ok = true;
+        return out;
+      }
+      Eigen::Matrix<double, D, 1> x;
+      if (!solve<D>(eq.A, eq.b, x)) {
+        out.failure = "the point-to-plane system has no finite solution";
+        return out;
+      }
+      update(x);
+      out.ok = true;
+      return out;
     };
-    if (!options_.force_4dof) {
-      auto eq = accumulate<6>(in, [&](const Eigen::Vector3d& p, std::uint32_t qi, Eigen::Matrix<double, 6, 1>& F, double& r) {
-        if (valid && (*valid)(0, qi) <= 0) return false;
-        const Eigen::Vector3d n = N.col(qi).cast<double>();
-        r = (p - Q.col(qi).cast<double>()).dot(n);
-        F.head<3>() = p.cross(n);
-        F.tail<3>() = n;
-        return true;
-      });
-      finish(eq);
-      if (eq.pairs < 6) {
-        out.failure = "fewer than 6 pairs with a valid normal";
-        return out;
-      }
-      if (!solve_update) {
-        out.ok = true;
-        return out;
-      }
-      Eigen::Matrix<double, 6, 1> x;
-      if (!solve<6>(eq.A, eq.b, x)) {
-        out.failure = "the point-to-plane system has no finite solution";
-        return out;
-      }
-      const Eigen::Vector3d w = x.head<3>();
-      const double angle = w.norm();
-      out.delta.linear() = angle > 0 ? Eigen::AngleAxisd(angle, w / angle).toRotationMatrix() : Eigen::Matrix3d::Identity();
-      out.delta.translation() = x.tail<3>();
-    } else {
-      auto eq = accumulate<4>(in, [&](const Eigen::Vector3d& p, std::uint32_t qi, Eigen::Matrix<double, 4, 1>& F, double& r) {
-        if (valid && (*valid)(0, qi) <= 0) return false;
-        const Eigen::Vector3d n = N.col(qi).cast<double>();
-        r = (p - Q.col(qi).cast<double>()).dot(n);
-        F(0) = -p.y() * n.x() + p.x() * n.y();  // (ẑ × p)·n
-        F.tail<3>() = n;
-        return true;
-      });
-      finish(eq);
-      if (eq.pairs < 4) {
-        out.failure = "fewer than 4 pairs with a valid normal";
-        return out;
-      }
-      if (!solve_update) {
-        out.ok = true;
-        return out;
-      }
-      Eigen::Matrix<double, 4, 1> x;
-      if (!solve<4>(eq.A, eq.b, x)) {
-        out.failure = "the point-to-plane system has no finite solution";
-        return out;
-      }
-      out.delta.linear() = Eigen::AngleAxisd(x(0), Eigen::Vector3d::UnitZ()).toRotationMatrix();
-      out.delta.translation() = x.tail<3>();
-    }
-    out.ok = true;
-    return out;
+    if (!options_.force_4dof)
+      return point_to_plane(
+          std::integral_constant<int, 6>{},
+          [](const Eigen::Vector3d& p, const Eigen::Vector3d& n, Eigen::Matrix<double, 6, 1>& F) {
+            F.head<3>() = p.cross(n);
+            F.tail<3>() = n;
+          },
+          [&](const Eigen::Matrix<double, 6, 1>& x) {
+            const Eigen::Vector3d w = x.head<3>();
+            const double angle = w.norm();
+            out.delta.linear() =
+                angle > 0 ? Eigen::AngleAxisd(angle, w / angle).toRotationMatrix() : Eigen::Matrix3d::Identity();
+            out.delta.translation() = x.tail<3>();
+          });
+    return point_to_plane(
+        std::integral_constant<int, 4>{},
+        [](const Eigen::Vector3d& p, const Eigen::Vector3d& n, Eigen::Matrix<double, 4, 1>& F) {
+          F(0) = -p.y() * n.x() + p.x() * n.y();  // (ẑ × p)·n
+          F.tail<3>() = n;
+        },
+        [&](const Eigen::Matrix<double, 4, 1>& x) {
+          out.delta.linear() = Eigen::AngleAxisd(x(0), Eigen::Vector3d::UnitZ()).toRotationMatrix();
+          out.delta.translation() = x.tail<3>();
+        });
   }
 
   // Point-to-point: weighted Kabsch on the pairs; A from the linearization J = [−[p]×, I] for diagnostics.

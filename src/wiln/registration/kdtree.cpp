@@ -29,16 +29,7 @@ class BoundedKnnResult {
   float worstDist() const { return worst_; }
   bool addPoint(float d, IndexType index) {
     if (d >= worst_) return true;
-    int i = count_ < k_ ? count_ : k_ - 1;
-    // Insertion sort: k is small (≤ a few tens).
-    while (i > 0 && dist_[i - 1] > d) {
-      dist_[i] = dist_[i - 1];
-      idx_[i] = idx_[i - 1];
-      --i;
-    }
-    dist_[i] = d;
-    idx_[i] = index;
-    if (count_ < k_) ++count_;
+    count_ = insert_sorted(d, index, dist_, idx_, count_, k_);
     if (count_ == k_) worst_ = dist_[k_ - 1];
     return true;
   }

@@ -10,6 +10,21 @@
 
 namespace wiln::registration {
 
+// Inserts (d, index) into the ascending list dist[0..count) of capacity k, dropping the worst when full.
+// Returns the new count. k is small (≤ a few tens): insertion sort beats a heap.
+inline int insert_sorted(float d, std::uint32_t index, float* dist, std::uint32_t* idx, int count, int k) {
+  if (count == k && d >= dist[k - 1]) return count;
+  int i = count < k ? count : k - 1;
+  while (i > 0 && dist[i - 1] > d) {
+    dist[i] = dist[i - 1];
+    idx[i] = idx[i - 1];
+    --i;
+  }
+  dist[i] = d;
+  idx[i] = index;
+  return count < k ? count + 1 : count;
+}
+
 class KdTree {
  public:
   using Points = Eigen::Matrix<float, 3, Eigen::Dynamic>;

@@ -95,16 +95,7 @@ void KdTreeMatcher::match(const KdTree& tree, const Eigen::Matrix3Xf& reading, M
         // Re-rank the cached candidates by their exact distance to p (insertion into k sorted slots).
         for (int j = 0; j < cnt; ++j) {
           const float d = (P.col(ci[j]) - p).squaredNorm();
-          if (d >= dmax2 || (found == k && d >= od[k - 1])) continue;
-          int pos = found < k ? found : k - 1;
-          while (pos > 0 && od[pos - 1] > d) {
-            od[pos] = od[pos - 1];
-            oi[pos] = oi[pos - 1];
-            --pos;
-          }
-          od[pos] = d;
-          oi[pos] = ci[j];
-          if (found < k) ++found;
+          if (d < dmax2) found = insert_sorted(d, ci[j], od, oi, found, k);
         }
       } else if (reuse && have_previous && (p - previous_.col(i)).squaredNorm() > max_step2) {
         // Still taking large steps: a plain n_m search, no cache.

@@ -436,4 +436,19 @@ PointCloud CloudBuilder::finish(const ReadOptions& opt, ReadStats* stats, double
   return std::move(cloud_);
 }
 
+std::string binary_float_records(const std::string& header, const PointCloud& cloud) {
+  std::size_t floats = 3;
+  for (const auto& d : cloud.descriptors()) floats += static_cast<std::size_t>(d.dim());
+  std::string out;
+  out.reserve(header.size() + floats * 4 * static_cast<std::size_t>(cloud.size()));
+  out += header;
+  const auto& P = cloud.points();
+  for (PointCloud::Index i = 0; i < cloud.size(); ++i) {
+    for (int a = 0; a < 3; ++a) put_le(out, P(a, i));
+    for (const auto& d : cloud.descriptors())
+      for (int k = 0; k < d.dim(); ++k) put_le(out, d.data(k, i));
+  }
+  return out;
+}
+
 }  // namespace wiln::io::detail

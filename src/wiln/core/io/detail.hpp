@@ -108,6 +108,10 @@ void put_le(std::string& out, T v) {
   out.append(reinterpret_cast<const char*>(b), sizeof(T));
 }
 
+// Header + one little-endian float record per point (xyz, then every descriptor's rows in order): the
+// body layout binary PLY and binary PCD share.
+std::string binary_float_records(const std::string& header, const PointCloud& cloud);
+
 // Rejects a point count that the remaining bytes cannot hold (each point needs at least `min_bytes_per_point`),
 // before anything is allocated: a 100-byte file cannot promise 10^12 points.
 void check_count(const std::string& name, std::uint64_t count, std::uint64_t min_bytes_per_point,

@@ -285,7 +285,6 @@ PointCloud read_pcd(std::string_view data, const std::string& name, const ReadOp
 
 std::string write_pcd(const PointCloud& cloud) {
   std::string fields = "FIELDS x y z", size = "SIZE 4 4 4", type = "TYPE F F F", count = "COUNT 1 1 1";
-  std::size_t floats = 3;
   std::vector<std::pair<std::string, int>> names = {{"x", 1}, {"y", 1}, {"z", 1}};
   for (const auto& d : cloud.descriptors()) {
     check_writable_name(d.name);
@@ -310,7 +309,6 @@ std::string write_pcd(const PointCloud& cloud) {
       type += " F";
       count.append(" ").append(std::to_string(d.dim()));
     }
-    floats += static_cast<std::size_t>(d.dim());
   }
   check_fields_read_back(names, cloud);
   std::string h = "# .PCD v0.7 - Point Cloud Data file format (written by wiln)\n";
@@ -328,16 +326,7 @@ std::string write_pcd(const PointCloud& cloud) {
   h.append("VERSION 0.7\n");
   for (const std::string* part : {&fields, &size, &type, &count}) h.append(*part).append("\n");
   h.append("WIDTH ").append(n).append("\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS ").append(n).append("\nDATA binary\n");
-  std::string out;
-  out.reserve(h.size() + floats * 4 * static_cast<std::size_t>(cloud.size()));
-  out += h;
-  const auto& P = cloud.points();
-  for (PointCloud::Index i = 0; i < cloud.size(); ++i) {
-    for (int a = 0; a < 3; ++a) put_le(out, P(a, i));
-    for (const auto& d : cloud.descriptors())
-      for (int k = 0; k < d.dim(); ++k) put_le(out, d.data(k, i));
-  }
-  return out;
+  return binary_float_records(h, cloud);
 }
 
 }  // namespace wiln::io::detail

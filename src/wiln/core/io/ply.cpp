@@ -269,18 +269,8 @@ std::string write_ply(const PointCloud& cloud) {
   }
   check_fields_read_back(names, cloud);
   for (const auto& nm : names) h.append("property float ").append(nm.first).append("\n");
-  const std::size_t floats = names.size();
   h += "end_header\n";
-  std::string out;
-  out.reserve(h.size() + floats * 4 * static_cast<std::size_t>(cloud.size()));
-  out += h;
-  const auto& P = cloud.points();
-  for (PointCloud::Index i = 0; i < cloud.size(); ++i) {
-    for (int a = 0; a < 3; ++a) put_le(out, P(a, i));
-    for (const auto& d : cloud.descriptors())
-      for (int k = 0; k < d.dim(); ++k) put_le(out, d.data(k, i));
-  }
-  return out;
+  return binary_float_records(h, cloud);
 }
 
 }  // namespace wiln::io::detail
