@@ -51,3 +51,40 @@ register:                          # `wiln register` only: a pair without the 10
   # alone, η_d = 0.7 stalls at a fixed point ~48 cm away on the small_gicp pair (docs/registration.md).
   coarse_stages:
     - {name: coarse, trimmed_ratio: 0.95, max_distance: 2.0, force_4dof: false, max_iterations: 40}
+
+# Localization prior and scan deskewing (report §3.1; ALGORITHMS.md §9). Read by wiln::prior::read_prior_config;
+# every key is optional (absent = the default shown), unknown keys are errors.
+# Frames: world (z up, yaw 0 and origin at the start), robot (x forward, z up); extrinsics are
+# T_robot_sensor as "x y z roll pitch yaw" (m, rad; R = Rz(yaw)·Ry(pitch)·Rx(roll)), p_robot = T · p_sensor.
+prior:
+  madgwick:
+    gain: 0.1                # β of Madgwick et al. 2011 (eq. 44); imu_filter_madgwick's default. Larger:
+                             # faster roll/pitch convergence (30° in ≈2.5 s at 0.1), more accelerometer noise.
+    gravity: 9.80665         # m/s², the norm a resting accelerometer reads
+    accel_rejection: 0.25    # skip the gravity correction when | ‖a‖/g − 1 | > this (impacts, braking)
+    max_dt: 0.05             # s; a longer step between IMU samples is a gap: counted, warned, integrated
+    init_samples: 20         # IMU samples whose mean specific force gives the initial roll/pitch (yaw 0)
+    estimate_gyro_bias: true # when that window is stationary, its mean gyro rate is taken as the bias
+    stationary_gyro: 0.02    # rad/s; stationary if the RMS of ‖ω‖ over the window is below this ...
+    stationary_accel: 0.2    # m/s²; ... and the standard deviation of ‖a‖ is below this
+    compensate_centripetal: true  # subtract ω × (v_wheels + ω × r_imu) from the accelerometer first: turning
+                             # at 1 rad/s and 1 m/s otherwise reads as a 5.8° roll
+  odometry:
+    track_width: 1.0         # m, effective skid-steer track B: ω = (v_right − v_left) / B (slip makes it
+                             # larger than the geometric one; diagnostic only, yaw comes from the IMU)
+    scale: 1.0               # longitudinal factor s: v = s·(v_left + v_right)/2 (Warthog: ≈0.95 wheels, ≈0.63 tracks on snow)
+    timeout: 0.5             # s; a wheel sample older than this is stale: the prior stops translating (warned)
+  extrinsics:
+    robot_to_lidar: [0, 0, 0, 0, 0, 0]  # T_robot_lidar, x y z roll pitch yaw
+    robot_to_imu: [0, 0, 0, 0, 0, 0]    # T_robot_imu, x y z roll pitch yaw (only its rotation matters)
+  trajectory:
+    extrapolation: constant_velocity  # past the newest pose: none | hold | constant_velocity
+    max_extrapolation: 0.1   # s past the newest pose that may be extrapolated; beyond is an error
+    max_gap: 0.05            # s; a query inside a longer gap between poses is an error, not a straight line
+    max_duration: 0          # s of history kept online; 0 keeps everything (offline)
+  deskew:
+    enabled: true
+    reference: start         # the time every point is moved to: start (first point) | end (last point) | stamp
+    time_unit: auto          # per-point time: auto | seconds | nanoseconds | absolute (relative ones are to the stamp)
+    max_sweep: 1.0           # s, the longest plausible sweep (bounds the unit detection)
+    grid_step: 0.0001        # s, grid on which the sweep's motion is evaluated exactly (error ≤ r·(ω·h)²/8)

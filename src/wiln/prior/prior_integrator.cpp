@@ -1,0 +1,125 @@
+#include "wiln/prior/prior_integrator.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+namespace wiln::prior {
+
+PriorIntegrator::PriorIntegrator(IntegratorOptions options, Warnings* warnings)
+    : opt_(options),
+      warnings_(warnings ? warnings : &own_warnings_),
+      filter_(options.madgwick, warnings_),
+      traj_(options.trajectory),
+      q_imu_robot_(Eigen::Quaterniond(options.robot_to_imu.linear()).conjugate().normalized()) {
+  init_window_.reserve(static_cast<std::size_t>(std::max(1, opt_.madgwick.init_samples)));
+}
+
+void PriorIntegrator::add_wheels(const WheelSample& w) { add_body_velocity(skid_steer(w, opt_.odometry)); }
+
+void PriorIntegrator::add_body_velocity(const BodyVelocity& v) {
+  if (!std::isfinite(v.t) || !v.linear.allFinite() || !std::isfinite(v.yaw_rate)) {
+    warnings_->warn("wheel_non_finite", "wheel / body-velocity sample with a non-finite value rejected");
+    return;
+  }
+  if (velocity_ && !(v.t > velocity_->t)) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "wheel sample at t=%.6f s rejected: not after the previous one (%.6f s)", v.t,
+                  velocity_->t);
+    warnings_->warn("wheel_out_of_order", buf);
+    return;
+  }
+  velocity_ = v;
+}
+
+Eigen::Quaterniond PriorIntegrator::robot_attitude() const {
+  // R_world_robot = R_world_imu · R_imu_robot.
+  return (filter_.orientation() * q_imu_robot_).normalized();
+}
+
+Eigen::Vector3d PriorIntegrator::body_velocity_at(double t) {
+  if (!velocity_) {
+    stale_steps_++;
+    warnings_->warn("wheel_missing", "no wheel odometry yet: the prior holds its position until the first wheel sample");
+    return Eigen::Vector3d::Zero();
+  }
+  if (t - velocity_->t > opt_.wheel_timeout) {
+    stale_steps_++;
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "wheel odometry stale (%.3f s old at t=%.6f s): the prior holds its position",
+                  t - velocity_->t, t);
+    warnings_->warn("wheel_stale", buf);
+    return Eigen::Vector3d::Zero();
+  }
+  return velocity_->linear;
+}
+
+Eigen::Vector3d PriorIntegrator::fresh_velocity(double t) const {
+  if (!velocity_ || t - velocity_->t > opt_.wheel_timeout) return Eigen::Vector3d::Zero();
+  return velocity_->linear;
+}
+
+ImuSample PriorIntegrator::compensated(const ImuSample& s) const {
+  if (!opt_.compensate_centripetal) return s;
+  const Eigen::Matrix3d R_ri = opt_.robot_to_imu.linear();
+  const Eigen::Vector3d w = R_ri * (s.gyro - filter_.gyro_bias());  // robot frame
+  const Eigen::Vector3d r = opt_.robot_to_imu.translation();
+  const Eigen::Vector3d a_c = w.cross(fresh_velocity(s.t) + w.cross(r));
+  ImuSample out = s;
+  out.accel = s.accel - R_ri.transpose() * a_c;
+  return out;
+}
+
+int PriorIntegrator::add_imu(const ImuSample& s) {
+  if (!filter_.initialized()) {
+    // Non-finite samples never enter the window (they would poison the gravity mean).
+    if (!std::isfinite(s.t) || !s.gyro.allFinite() || !s.accel.allFinite()) {
+      filter_.update(s);  // counts and warns
+      return 0;
+    }
+    if (!init_window_.empty() && !(s.t > init_window_.back().t)) {
+      warnings_->warn("imu_out_of_order", "IMU sample rejected during initialisation: not after the previous one");
+      return 0;
+    }
+    init_window_.push_back(s);
+    init_compensated_.push_back(compensated(s));  // with the wheel velocity known at this sample's time
+    if (static_cast<int>(init_window_.size()) < std::max(1, opt_.madgwick.init_samples)) return 0;
+    stationary_start_ = filter_.initialize(init_compensated_);
+    // The world frame's yaw is arbitrary without a magnetometer: anchor it to the robot's heading at the
+    // start (an IMU mounted with a yaw offset would otherwise start the robot at that yaw).
+    const double yaw0 = yaw_of(robot_attitude().toRotationMatrix());
+    filter_.set_orientation(Eigen::Quaterniond(Eigen::AngleAxisd(-yaw0, Eigen::Vector3d::UnitZ())) * filter_.orientation());
+    traj_.push(filter_.time(), Isometry3(Eigen::Translation3d(position_) * robot_attitude()));
+    // The rest of the window is integrated now (its translation with the newest wheel velocity: the window
+    // is 0.2 s long by default).
+    for (std::size_t i = 1; i < init_window_.size(); ++i) step(init_window_[i]);
+    const int n = static_cast<int>(init_window_.size());
+    init_window_.clear();
+    init_compensated_.clear();
+    return n;
+  }
+  const std::size_t before = traj_.size();
+  step(s);
+  return static_cast<int>(traj_.size() - before);
+}
+
+void PriorIntegrator::step(const ImuSample& s) {
+  const double t_prev = filter_.time();
+  const Eigen::Quaterniond q_prev = robot_attitude();
+  if (filter_.update(compensated(s)) == MadgwickFilter::Step::Rejected) return;
+  const double dt = s.t - t_prev;
+  const Eigen::Quaterniond q_now = robot_attitude();
+  // Displacement over the step: body velocity rotated by the mid-step attitude (second-order accurate on
+  // an arc), integrated in 3-D so that a slope shows up as height (report §3.1). A step longer than
+  // max_dt (an IMU gap) is cut into max_dt pieces along the attitude's geodesic, so that a turn through the
+  // gap is not flattened into one straight chord.
+  const Eigen::Vector3d v = body_velocity_at(s.t);
+  // (At most 1000 pieces: a wildly wrong stamp must not stall the loop; the gap is reported anyway.)
+  const int pieces = static_cast<int>(std::clamp(std::ceil(dt / opt_.madgwick.max_dt - 1e-9), 1.0, 1000.0));
+  for (int j = 0; j < pieces; ++j)
+    position_ += (q_prev.slerp((j + 0.5) / pieces, q_now) * v) * (dt / pieces);
+  traj_.push(s.t, Isometry3(Eigen::Translation3d(position_) * q_now));
+}
+
+}  // namespace wiln::prior

@@ -1,0 +1,72 @@
+#pragma once
+// The report's localization prior (§3.1): orientation from the Madgwick filter, linear displacement from
+// wheel odometry rotated by that orientation and integrated in 3-D, one robot pose per IMU sample.
+//
+// Frames: world (z up, yaw 0 at the start, origin at the robot's start), robot (x forward, z up), IMU and
+// lidar fixed on the robot through the extrinsics T_robot_imu and T_robot_lidar (p_robot = T · p_sensor).
+// Streams: wheel / body-velocity samples are held (zero-order) until the next one; an IMU sample uses the
+// newest one at or before its own time, so feed both streams in time order.
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include "wiln/core/transform.hpp"
+#include "wiln/prior/madgwick.hpp"
+#include "wiln/prior/samples.hpp"
+#include "wiln/prior/trajectory_buffer.hpp"
+#include "wiln/prior/warnings.hpp"
+#include "wiln/prior/wheel_odometry.hpp"
+
+namespace wiln::prior {
+
+struct IntegratorOptions {
+  MadgwickOptions madgwick;
+  SkidSteerOptions odometry;
+  TrajectoryOptions trajectory;
+  Isometry3 robot_to_imu = Isometry3::Identity();  // T_robot_imu
+  // s: a wheel sample older than this is stale; the robot is then taken as not translating (and warned).
+  double wheel_timeout = 0.5;
+  // Subtract the centripetal acceleration ω × (v + ω × r_imu) (gyro rate, wheel velocity, IMU lever arm)
+  // from the specific force before the Madgwick correction: a skid-steer turning at 1 rad/s and 1 m/s
+  // feels 1 m/s² sideways, which the plain filter reads as a 5.8° roll.
+  bool compensate_centripetal = true;
+};
+
+class PriorIntegrator {
+ public:
+  explicit PriorIntegrator(IntegratorOptions options = {}, Warnings* warnings = nullptr);
+
+  void add_wheels(const WheelSample& w);          // through skid_steer()
+  void add_body_velocity(const BodyVelocity& v);  // e.g. nav_msgs/Odometry twist
+  // One IMU sample. The first init_samples samples are buffered to initialise the attitude, then their
+  // poses are emitted; afterwards each accepted sample appends one pose. Returns how many poses were added.
+  int add_imu(const ImuSample& s);
+
+  const TrajectoryBuffer& trajectory() const { return traj_; }
+  TrajectoryBuffer& trajectory() { return traj_; }
+  const MadgwickFilter& filter() const { return filter_; }
+  bool stationary_start() const { return stationary_start_; }
+  const IntegratorOptions& options() const { return opt_; }
+  std::int64_t stale_wheel_steps() const { return stale_steps_; }
+
+ private:
+  void step(const ImuSample& s);
+  Eigen::Quaterniond robot_attitude() const;  // q_world_robot from the filter's q_world_imu
+  Eigen::Vector3d body_velocity_at(double t);       // counts and warns when missing / stale
+  Eigen::Vector3d fresh_velocity(double t) const;     // zero when missing / stale, silently
+  ImuSample compensated(const ImuSample& s) const;   // centripetal term removed (when enabled)
+
+  IntegratorOptions opt_;
+  Warnings* warnings_;
+  Warnings own_warnings_;
+  MadgwickFilter filter_;
+  TrajectoryBuffer traj_;
+  Eigen::Quaterniond q_imu_robot_;
+  std::vector<ImuSample> init_window_, init_compensated_;
+  std::optional<BodyVelocity> velocity_;
+  Eigen::Vector3d position_ = Eigen::Vector3d::Zero();
+  bool stationary_start_ = false;
+  std::int64_t stale_steps_ = 0;
+};
+
+}  // namespace wiln::prior

@@ -1,0 +1,2 @@
+file(GLOB WILN_PRIOR_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+wiln_add_test(wiln_prior_tests SOURCES ${WILN_PRIOR_TESTS} DEPS wiln_prior LABELS prior)

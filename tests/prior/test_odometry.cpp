@@ -1,0 +1,137 @@
+// Wheel odometry integrated with the IMU attitude against closed-form motion (issue 3: "Odometry: straight
+// line, pure rotation, arc, and a slope (pitch ≠ 0) integrate to the analytic pose").
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <iostream>
+
+#include "prior_sim.hpp"
+#include "wiln/prior/offline.hpp"
+#include "wiln/prior/wheel_odometry.hpp"
+
+using namespace wiln;
+using namespace wiln::prior;
+
+namespace {
+constexpr double kDeg = M_PI / 180.0;
+
+struct Errors {
+  double translation = 0, rotation = 0;
+};
+
+// 100 Hz IMU and 10 Hz wheels (or body velocities) from `m` for `duration` s through run_prior; the
+// largest pose error over every emitted pose.
+Errors run(const sim::Motion& m, double duration, bool body_velocity = false, IntegratorOptions o = {}) {
+  WheelData wheels;
+  for (int k = 0; k <= static_cast<int>(duration * 10); ++k) {
+    const double t = m.t0 + k * 0.1;
+    if (body_velocity)
+      wheels.body.push_back({t, m.v, m.w.z()});
+    else
+      wheels.wheels.push_back(m.wheels(t, o.odometry.track_width));
+  }
+  Warnings quiet([](const std::string&) {});
+  const PriorIntegrator integ = run_prior(m.imu_stream(duration), wheels, o, &quiet);
+  EXPECT_EQ(integ.trajectory().size(), static_cast<std::size_t>(std::lround(duration * 100)) + 1);
+  Errors e;
+  for (const auto& p : integ.trajectory().poses()) {
+    const PoseError pe = pose_error(p.isometry(), m.pose(p.t));
+    e.translation = std::max(e.translation, pe.translation);
+    e.rotation = std::max(e.rotation, pe.rotation);
+  }
+  return e;
+}
+}  // namespace
+
+TEST(SkidSteer, BodyVelocitiesFromWheelSpeeds) {
+  SkidSteerOptions o;
+  o.track_width = 0.8;
+  o.scale = 0.63;
+  const BodyVelocity b = skid_steer({1.0, 0.6, 1.4}, o);
+  EXPECT_DOUBLE_EQ(b.t, 1.0);
+  EXPECT_DOUBLE_EQ(b.linear.x(), 0.63 * 1.0);
+  EXPECT_DOUBLE_EQ(b.linear.y(), 0.0);
+  EXPECT_DOUBLE_EQ(b.yaw_rate, 0.8 / 0.8);
+}
+
+TEST(Odometry, StraightLine) {
+  sim::Motion m;
+  m.v = {1.0, 0, 0};
+  const Errors e = run(m, 10.0);
+  std::cout << "[ measured ] straight 10 m: max error " << e.translation << " m, " << e.rotation << " rad\n";
+  EXPECT_LT(e.translation, 1e-9);
+  EXPECT_LT(e.rotation, 1e-9);
+}
+
+TEST(Odometry, ScaleFactorShortensTheDistance) {
+  // Tracks slipping on snow: the wheels report 1 m/s, the robot makes 0.63 m/s (ALGORITHMS.md §9).
+  sim::Motion wheels_say;
+  wheels_say.v = {1.0, 0, 0};
+  WheelData w;
+  for (int k = 0; k <= 100; ++k) w.wheels.push_back(wheels_say.wheels(k * 0.1, 1.0));
+  IntegratorOptions o;
+  o.odometry.scale = 0.63;
+  const PriorIntegrator integ = run_prior(wheels_say.imu_stream(10.0), w, o);
+  EXPECT_NEAR(integ.trajectory().at(10.0).translation().x(), 6.3, 1e-9);
+}
+
+TEST(Odometry, PureRotationStaysInPlace) {
+  sim::Motion m;
+  m.w = {0, 0, 1.0};
+  const Errors e = run(m, 10.0);
+  std::cout << "[ measured ] pure rotation 10 rad: max error " << e.translation << " m, " << e.rotation << " rad\n";
+  EXPECT_LT(e.translation, 1e-12);
+  EXPECT_LT(e.rotation, 1e-9);
+}
+
+TEST(Odometry, ArcAtOneMetrePerSecondAndOneRadianPerSecond) {
+  sim::Motion m;
+  m.v = {1.0, 0, 0};
+  m.w = {0, 0, 1.0};
+  for (bool body : {false, true}) {
+    const Errors e = run(m, 10.0, body);
+    std::cout << "[ measured ] arc r=1 m, 10 s (" << (body ? "body velocities" : "wheels")
+              << "): max error " << e.translation << " m, " << e.rotation << " rad\n";
+    // Mid-step attitude on a chord: error per step v·dt·(ω dt)²/24 ≈ 4e-8 m, 1000 steps.
+    EXPECT_LT(e.translation, 1e-4);
+    EXPECT_LT(e.rotation, 1e-9);
+  }
+}
+
+TEST(Odometry, SlopeGivesHeightAndArcOnASlope) {
+  for (double w : {0.0, 0.5}) {
+    sim::Motion m;
+    m.T0 = from_xyz_rpy(0, 0, 0, 0, -10 * kDeg, 0);  // nose up 10° (R = Rz·Ry·Rx)
+    m.v = {1.0, 0, 0};
+    m.w = {0, 0, w};
+    const Errors e = run(m, 10.0);
+    std::cout << "[ measured ] 10 deg slope, yaw rate " << w << ": max error " << e.translation << " m, " << e.rotation
+              << " rad; truth z(10 s) = " << m.pose(10.0).translation().z() << " m\n";
+    EXPECT_LT(e.translation, 1e-4);
+    EXPECT_LT(e.rotation, 1e-6);
+  }
+  // Sanity of the truth itself: straight up a 10° slope for 10 s at 1 m/s climbs 10·sin 10°.
+  sim::Motion m;
+  m.T0 = from_xyz_rpy(0, 0, 0, 0, -10 * kDeg, 0);
+  m.v = {1.0, 0, 0};
+  EXPECT_NEAR(m.pose(10.0).translation().z(), 10 * std::sin(10 * kDeg), 1e-12);
+}
+
+TEST(Odometry, MountedImuWithLeverArmAndCentripetalCompensation) {
+  // IMU 0.3 m left, 0.5 m up, rotated like robot_localization's Husky (rpy −π/2, 0, π/2), turning.
+  sim::Motion m;
+  m.v = {1.0, 0, 0};
+  m.w = {0, 0, 1.0};
+  m.robot_to_imu = from_xyz_rpy(0, -0.3, 0.52, -M_PI / 2, 0, M_PI / 2);
+  IntegratorOptions o;
+  o.robot_to_imu = m.robot_to_imu;
+  const Errors e = run(m, 10.0, false, o);
+  std::cout << "[ measured ] mounted IMU, arc: max error " << e.translation << " m, " << e.rotation << " rad\n";
+  EXPECT_LT(e.translation, 1e-4);
+  EXPECT_LT(e.rotation, 1e-6);
+  // Without compensation the 1 m/s² centripetal term reads as a roll of up to atan(1/9.8) = 5.8°.
+  o.compensate_centripetal = false;
+  const Errors u = run(m, 10.0, false, o);
+  std::cout << "[ measured ] same without centripetal compensation: " << u.rotation / kDeg << " deg\n";
+  EXPECT_GT(u.rotation, 3 * kDeg);
+}
