@@ -135,13 +135,15 @@ void BM_ShippedStandalone(benchmark::State& state) {
 }
 
 // The teach/repeat situation: a prior within a few cm, the Table 1 chain alone, reference prepared once.
-void BM_Table1Chain_closePrior(benchmark::State& state) {
+void close_prior(benchmark::State& state, bool reuse) {
   if (!pair().ok) {
     state.SkipWithError("small_gicp data not found");
     return;
   }
   tbb::global_control threads(tbb::global_control::max_allowed_parallelism, static_cast<size_t>(state.range(0)));
-  Icp icp(shipped().chain);
+  IcpConfig cfg = shipped().chain;
+  cfg.matcher.reuse_neighbours = reuse;
+  Icp icp(cfg);
   icp.set_reference(pair().target);
   const Isometry3 prior = pair().truth * from_xyz_rpy(0.03, -0.02, 0.01, 0, 0, 0.005);
   IcpResult r;
@@ -151,6 +153,8 @@ void BM_Table1Chain_closePrior(benchmark::State& state) {
   }
   report(state, r, 0, r.time_ms);
 }
+void BM_Table1Chain_closePrior(benchmark::State& s) { close_prior(s, true); }
+void BM_Table1Chain_closePrior_noReuse(benchmark::State& s) { close_prior(s, false); }
 
 // The kernel: kNN queries in the 64k-point target tree (one thread). Args: k, ε×10.
 void BM_KdTreeQuery(benchmark::State& state) {
@@ -197,6 +201,7 @@ WILN_PAIR_BENCH(BM_Table1Matcher_knn7_trim09_noReuse);
 WILN_PAIR_BENCH(BM_Table1Matcher_knn7_voxel025);
 WILN_PAIR_BENCH(BM_ShippedStandalone);
 WILN_PAIR_BENCH(BM_Table1Chain_closePrior);
+WILN_PAIR_BENCH(BM_Table1Chain_closePrior_noReuse);
 BENCHMARK(BM_KdTreeQuery)->Args({1, 0})->Args({1, 10})->Args({7, 0})->Args({7, 10})->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_KdTreeBuild)->Unit(benchmark::kMillisecond);
 
