@@ -172,4 +172,9 @@ void write_file_atomic(const std::string& path, std::string_view bytes) {
 }
 
 }  // namespace detail
+
+void write_text_atomic(const std::filesystem::path& path, std::string_view text) {
+  detail::write_file_atomic(path.string(), text);
+}
+
 }  // namespace wiln::io

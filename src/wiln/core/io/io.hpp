@@ -43,4 +43,8 @@ PointCloud read_cloud_buffer(std::string_view data, Format format, const std::st
 // file in the same folder, then rename). Positions and every descriptor are written.
 void write_cloud(const std::filesystem::path& path, const PointCloud& cloud);
 
+// Atomically replaces `path` with `text` (temporary file in the same folder, fsync, rename): a reader never sees
+// a half-written file and a crash leaves the old one. Throws wiln::FileError.
+void write_text_atomic(const std::filesystem::path& path, std::string_view text);
+
 }  // namespace wiln::io

@@ -1,0 +1,173 @@
+#include "wiln/control/reference_path_recorder.hpp"
+
+#include <cmath>
+#include <string>
+
+#include "wiln/control/planar.hpp"
+#include "wiln/core/error.hpp"
+
+namespace wiln::control {
+
+void read_recorder_keys(config::Section& s, RecorderConfig& c) {
+  c.d_ref = s.number("d_ref", c.d_ref, 1e-3, 10.0);
+  c.direction_flip_distance = s.number("direction_flip_distance", c.direction_flip_distance, 1e-3, 100.0);
+  c.direction_flip_poses = s.integer("direction_flip_poses", c.direction_flip_poses, 1, 1000);
+  c.turn_yaw = s.number("turn_yaw", c.turn_yaw, 0.01, 3.14159);
+  c.turn_max_translation = s.number("turn_max_translation", c.turn_max_translation, 0.0, 100.0);
+  c.smoothing_half_window = s.integer("smoothing_half_window", c.smoothing_half_window, 0, 1000);
+}
+
+RecorderConfig read_recorder_config(config::Section s) {
+  RecorderConfig c;
+  read_recorder_keys(s, c);
+  s.finish();
+  return c;
+}
+
+ReferencePathRecorder::ReferencePathRecorder(RecorderConfig config) : c_(config) {
+  if (!(c_.d_ref > 0) || !(c_.direction_flip_distance > 0) || c_.direction_flip_poses < 1 || !(c_.turn_yaw > 0) ||
+      !(c_.turn_max_translation >= 0) || c_.smoothing_half_window < 0)
+    throw Error("reference path recorder: d_ref, direction_flip_distance, direction_flip_poses and turn_yaw must be > 0, "
+                "turn_max_translation and smoothing_half_window ≥ 0");
+}
+
+void ReferencePathRecorder::add(double t, const Isometry3& pose) {
+  auto fail = [&](const std::string& what) {
+    throw Error("reference path recorder: pose at t = " + std::to_string(t) + ": " + what);
+  };
+  if (!std::isfinite(t) || !pose.matrix().allFinite()) fail("non-finite time or pose");
+  const Eigen::Matrix3d R = pose.linear();
+  if ((R.transpose() * R - Eigen::Matrix3d::Identity()).norm() > 1e-6 || R.determinant() < 0)
+    fail("the rotation is not orthonormal");
+  if (have_prev_ && !(t > prev_.t)) fail("time is not after the previous pose's (" + std::to_string(prev_.t) + ")");
+  ++received_;
+  Raw r{t, pose, 0.0};
+  if (have_prev_) {
+    // Longitudinal step in the previous robot frame: its sign is the driving direction.
+    r.s = prev_.s + (prev_.pose.linear().transpose() * (pose.translation() - prev_.pose.translation())).x();
+  } else {
+    extreme_ = r;  // the start: direction still undecided
+  }
+  prev_ = r;
+  have_prev_ = true;
+  pending_.push_back(r);
+  decide();
+}
+
+// Decides pending poses: a pose at or beyond the farthest point in the current direction confirms the
+// direction for every pose before it; a pose `direction_flip_distance` behind it flips the direction there.
+void ReferencePathRecorder::decide() {
+  std::size_t k = 0;
+  int beyond = 0;  // consecutive pending poses at least the flip distance back
+  while (k < pending_.size()) {
+    const Raw& r = pending_[k];
+    if (direction_ == 0) {
+      if (std::abs(r.s - extreme_.s) >= c_.direction_flip_distance) {
+        direction_ = r.s > extreme_.s ? 1 : -1;
+        start_segment(extreme_, false);
+        k = 0;
+        continue;
+      }
+      ++k;
+      continue;
+    }
+    const double advance = direction_ * (r.s - extreme_.s);
+    if (advance >= 0) {
+      for (std::size_t j = 0; j <= k; ++j) keep(pending_[j]);
+      extreme_ = pending_[k];
+      pending_.erase(pending_.begin(), pending_.begin() + static_cast<std::ptrdiff_t>(k) + 1);
+      k = 0;
+      beyond = 0;
+      continue;
+    }
+    beyond = -advance >= c_.direction_flip_distance ? beyond + 1 : 0;
+    // Sustained: several scans in a row, so that one localization jump backwards (§6.1) is not a reversal.
+    if (beyond >= c_.direction_flip_poses) {
+      direction_ = -direction_;
+      start_segment(extreme_, true);  // the turning point ends one segment and starts the next
+      k = 0;
+      beyond = 0;
+      continue;
+    }
+    ++k;
+  }
+}
+
+void ReferencePathRecorder::start_segment(const Raw& r, bool next_id) {
+  if (next_id && !out_.empty()) ++segment_;
+  segment_begin_ = out_.size();
+  out_.push_back({r.t, r.pose, segment_, direction_});
+}
+
+void ReferencePathRecorder::keep(const Raw& r) {
+  // out_ is not empty here: the direction is decided, so start_segment() has run.
+  const ReferencePose& last = out_.back();
+  const Eigen::Vector3d d = r.pose.translation() - last.pose.translation();
+  if (d.norm() < c_.d_ref) return;
+  // Ahead in the driving direction, seen from the new pose (so that it also holds right after a turn).
+  if (direction_ * (r.pose.linear().transpose() * d).x() <= 0) return;
+
+  // In-place turn: a large yaw change over little translation within the segment.
+  const double yaw = yaw_of(r.pose.linear());
+  std::size_t turn_from = out_.size();
+  double worst = 0;
+  for (std::size_t i = out_.size(); i-- > segment_begin_;) {
+    const bool last_kept = i + 1 == out_.size();
+    if (!last_kept && (r.pose.translation() - out_[i].pose.translation()).norm() > c_.turn_max_translation) break;
+    const double dy = std::abs(wrap_angle(yaw - yaw_of(out_[i].pose.linear())));
+    if (dy > worst) {
+      worst = dy;
+      turn_from = i;
+    }
+  }
+  if (worst > c_.turn_yaw) {
+    if (turn_from == segment_begin_) {
+      // The whole (short) segment is part of the turn: it restarts here instead of leaving a one-pose segment.
+      out_.resize(segment_begin_);
+      out_.push_back({r.t, r.pose, segment_, direction_});
+    } else {
+      out_.resize(turn_from + 1);  // drop the poses kept while turning
+      ++segment_;
+      segment_begin_ = out_.size();
+      out_.push_back({r.t, r.pose, segment_, direction_});
+    }
+    return;
+  }
+  out_.push_back({r.t, r.pose, segment_, direction_});
+}
+
+ReferenceTrajectory ReferencePathRecorder::finish() {
+  if (have_prev_) {
+    if (direction_ == 0) {  // never moved the flip distance: forwards unless it went backwards
+      direction_ = prev_.s < extreme_.s ? -1 : 1;
+      start_segment(extreme_, false);
+    }
+    for (const Raw& r : pending_) keep(r);
+    pending_.clear();
+  }
+  ReferenceTrajectory out = std::move(out_);
+  const std::size_t received = received_;
+  *this = ReferencePathRecorder(c_);
+  if (out.size() < 2)
+    throw Error("reference path recorder: " + std::to_string(out.size()) + " pose(s) kept from " +
+                std::to_string(received) + " received: the robot did not move d_ref = " + std::to_string(c_.d_ref) +
+                " m (no reference path)");
+  if (const int w = c_.smoothing_half_window; w > 0) {
+    const ReferenceTrajectory raw = out;
+    std::size_t b = 0;
+    while (b < raw.size()) {
+      std::size_t e = b;
+      while (e < raw.size() && raw[e].segment == raw[b].segment) ++e;
+      for (std::size_t i = b; i < e; ++i) {
+        const std::size_t h = std::min({static_cast<std::size_t>(w), i - b, e - 1 - i});
+        Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+        for (std::size_t j = i - h; j <= i + h; ++j) sum += raw[j].pose.translation();
+        out[i].pose.translation() = sum / static_cast<double>(2 * h + 1);
+      }
+      b = e;
+    }
+  }
+  return out;
+}
+
+}  // namespace wiln::control

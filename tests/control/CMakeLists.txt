@@ -1,0 +1,2 @@
+file(GLOB WILN_CONTROL_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+wiln_add_test(wiln_control_tests SOURCES ${WILN_CONTROL_TESTS} DEPS wiln_control LABELS control)
