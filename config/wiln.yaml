@@ -23,8 +23,9 @@ registration:                      # §3.2, Fig. 3: the ICP chain
     knn: 7                         # n_m
     epsilon: 1.0                   # ε (approximate search, Arya & Mount; libnabo semantics)
     max_distance: 2.0              # d_max (m)
-    reuse_neighbours: true         # exact neighbour reuse between iterations (docs/registration.md)
-    reuse_extra: 0                 # extra cached neighbours per point; 0 = max(4, n_m)
+    reuse_neighbours: true         # neighbour reuse between iterations, same ε guarantee as a fresh search (docs/registration.md)
+    reuse_extra: 0                 # extra cached neighbours per point; 0 = automatic: none when epsilon > 0, max(4, n_m) when 0
+    reuse_anchor_epsilon: 0.0      # ε of the searches that fill the cache (≤ epsilon); 0 = exact (most reuse)
     reuse_margin: 0.5              # search radius beyond d_max kept in the cache (m)
     reuse_max_step: 0.05           # points that moved more in the last iteration skip building the cache (m)
   outlier_filter:
@@ -88,3 +89,92 @@ prior:
     time_unit: auto          # per-point time: auto | seconds | nanoseconds | absolute (relative ones are to the stamp)
     max_sweep: 1.0           # s, the longest plausible sweep (bounds the unit detection)
     grid_step: 0.0001        # s, grid on which the sweep's motion is evaluated exactly (error ≤ r·(ω·h)²/8)
+
+mapping:                           # §3.3–3.4: the map 𝒢𝒬 (docs/mapping.md). Read by mapping::read_mapping_config.
+  min_distance_new_point: 0.1      # ρ (m, Table 1): a registered point joins the map only if no map point is closer
+  cell_size: 20.0                  # v_s (m, Table 1): voxel-manager cell edge
+  sensor_range: 80.0               # r (m): the same r as registration's radius filter (checked equal); the dynamic
+                                   # filter and the voxel manager's window use it too
+  buffer_cells: 2                  # cells kept on each side of the sensor range (§3.3, Fig. 4)
+  rewindow_cells: 2                # a window bound follows the sensor once it moved this many cells (hysteresis)
+  surface_normals:                 # post filter 1 (ALGORITHMS.md §2)
+    knn: 15                        # n_n (Table 1), the point itself included
+    min_planarity_ratio: 1.0e-4    # middle/largest eigenvalue below this: degenerate (flagged, never NaN)
+    max_distance: 1.0              # m; farther points are not neighbours (bounds the incremental update)
+  dynamic_filter:                  # post filter 2 (ALGORITHMS.md §4; Pomerleau et al. 2014)
+    enabled: true
+    tau_d: 0.8                     # τ_d (Table 1): points more likely dynamic than this are removed
+    prior: 0.6                     # probability of being dynamic given to a new point (norlab_icp_mapper)
+    alpha: 0.8                     # P(static → static)
+    beta: 0.99                     # P(dynamic → dynamic)
+    beam_half_angle: 0.01          # β_h (rad): a map point is updated by the nearest beam within 2·β_h
+    eps_a: 0.01                    # ε_A: range-proportional sensor error
+    eps_d: 0.01                    # ε_D (m): fixed sensor error
+    surface_aware: true            # compare beams with the map point's surface, not the point (docs/mapping.md);
+                                   # false: ALGORITHMS.md §4 as written (erodes ground between lidar rings)
+  update_condition:                # when a registered scan enters the map (norlab_icp_mapper's updateCondition)
+    type: every_scan               # every_scan (teach default) | distance (m) | delay (s) | overlap (ratio)
+    # value: 1.0                   # threshold for distance / delay / overlap (update when overlap < value)
+  reference:                       # the ICP reference snapshot (docs/mapping.md)
+    radius: 100.0                  # m around the sensor (0 = whole local map); ≥ sensor_range + d_max + drift
+    rebuild_distance: 10.0         # m the sensor may move before a cropped snapshot is rebuilt
+    background: true               # build snapshots off the hot path (false: inside update())
+  # input_filters:                 # robot-body removal before insertion; absent: registration's bounding boxes
+  #   - bounding_box: {x_min: -1.5, x_max: 0.5, y_min: -1.0, y_max: 1.0, z_min: -1.0, z_max: 0.5, remove_inside: true}
+
+store:                             # map database (report §3.3–3.4; docs/store.md): one SQLite file, WAL mode
+  compression_level: 1             # zlib level of the cell blobs, 0 (none) … 9; level 6 is 2.2× slower on real
+                                   # lidar cells for a 1.6 % smaller file (docs/store.md)
+  synchronous: full                # full: every commit fsyncs the write-ahead log (survives power loss);
+                                   # normal: survives a killed process, may lose the last commits on power loss
+  busy_timeout: 10.0               # s a connection waits for another connection's write lock before failing
+
+# Path following (report §3.5, eqs. 3–4, Table 1; ALGORITHMS.md §8). Read by wiln::control::read_controller_config;
+# every key is optional (absent = the default shown), unknown keys are errors.
+path_following:
+  k: 0.4                     # regulator path convergence: φ_c = atan(−k·x_n·exp(−k·x_t)) (eq. 3)
+  K_h: 3.0                   # compensation angular speed command: ω = K_h·(φ_c + θ_e) (eq. 4)
+  omega_max: 1.0             # ω_m, rad/s: |ω| ≤ ω_m
+  K_g: 0.5                   # goal position factor, m: v = v_nom·exp(−K_g/d_g) (eq. 4)
+  v_nom: 1.5                 # linear nominal speed, m/s
+  v_min: 0.5                 # linear minimal speed, m/s (v is clamped to [v_min, v_max]; must be ≤ v_max)
+  v_max: 1.5                 # linear maximal speed, m/s
+  tau_g: 0.15                # goal tolerance τ_g, m: the repeat ends within τ_g of the path's last pose
+  tau_w: 1.0                 # waypoint (safety) tolerance τ_w, m: stop when the closest reference pose is farther
+  curvature_speed: false     # GeRoNa's curvature slowdown; off as in the report (teach noise made it jerky, §3.5)
+  curvature_gain: 1.0        # m; v = v_nom·exp(−(K_g/d_g + gain·mean|κ| ahead)) when curvature_speed is on
+  curvature_lookahead: 2.0   # m of path ahead over which that mean |κ| is taken
+  window_forward: 3.0        # m: the projection is searched this far ahead of the previous one (ICP jumps ≤ 0.5 m, §6.1)
+  window_backward: 1.0       # m: ... and this far behind it (so a loop's start or a return leg is never taken)
+  init_slack: 0.5            # m: at start, the earliest part of the path within this of the closest one is joined
+  turn_in_place: true        # rotate on the spot (v = 0) at a segment start misaligned by more than ...
+  turn_in_place_enter: 0.5   # rad (the recorder's in-place turn threshold)
+  turn_in_place_exit: 0.1    # rad: ... until the heading error is below this
+  heading_from: pose         # path heading θ_t: pose (taught orientation) | positions (chords, for drawn paths)
+  curvature_neighbours: 10   # κ per pose from this many neighbours along the path (report §5.4)
+
+# Reference path recording in the teach phase (report §3.4, Table 1; ALGORITHMS.md §7). Read by
+# wiln::control::read_recorder_config (or read_recorder_keys by a module sharing this section).
+teach:
+  d_ref: 0.05                    # m, reference trajectory pose distance: a pose is kept ≥ d_ref (3-D) from the last
+  direction_flip_distance: 0.25  # m of sustained motion against the driving direction before it flips (new segment);
+                                 # ICP noise of a few cm never adds up to it
+  direction_flip_poses: 3        # ... in this many consecutive poses: one localization jump backwards is not a reversal
+  turn_yaw: 0.5                  # rad: a yaw change this large ...
+  turn_max_translation: 0.3      # m: ... within this translation is an in-place turn (new segment)
+  smoothing_half_window: 0       # w: moving average of positions over 2w+1 poses; 0 = poses as taught (the report)
+  localization:                  # checks a teach registration must pass before it enters the map
+    min_overlap: 0.35            # share of filtered reading points with an accepted pair (≤ η_d = 0.7 at best)
+    max_jump_translation: 0.5    # m between the prior and ICP in one sweep: larger is a wrong minimum, not motion
+    max_jump_rotation: 0.1       # rad
+
+# Repeat phase (report §3.4–3.5; issue 6): starting from the operator-given pose, and localization failures.
+repeat:
+  init_sweeps: 3                 # consecutive accepted registrations needed to start from the given pose
+  init_attempts: 20              # sweeps to reach that; otherwise the start is refused (report §5.3, Fig. 18)
+  recover_sweeps: 3              # after a failure stopped the robot: accepted sweeps in a row to resume ...
+  recover_timeout: 3.0           # s ... within this; otherwise an operator must intervene
+  localization:
+    min_overlap: 0.35            # a lower overlap stops the robot (snow accumulation, map change: §5.3)
+    max_jump_translation: 0.5    # m between prior and ICP in one sweep
+    max_jump_rotation: 0.1       # rad

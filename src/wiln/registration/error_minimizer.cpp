@@ -23,48 +23,84 @@ struct NormalEquations {
   Eigen::Matrix<double, D, 1> b = Eigen::Matrix<double, D, 1>::Zero();
   double sq = 0, abs = 0, w = 0;
   std::size_t pairs = 0;
-  void add(const NormalEquations& o) {
-    A += o.A;
-    b += o.b;
-    sq += o.sq;
+};
+
+// Σ w g gᵀ with g = [F; r] (D + 1 entries), upper triangle only: A is its top-left block, −b its last column
+// above the corner, Σ w r² the corner. One rank-1 update of (D+1)(D+2)/2 products per pair instead of
+// separate A, b and error sums.
+template <int D>
+struct Moments {
+  static constexpr int G = D + 1;
+  static constexpr int kEntries = G * (G + 1) / 2;
+  double m[kEntries] = {};
+  double abs = 0, w = 0;
+  std::size_t pairs = 0;
+  void add(const double* g, double weight) {
+    int e = 0;
+    for (int r = 0; r < G; ++r) {
+      const double wr = weight * g[r];
+      for (int c = r; c < G; ++c) m[e++] += wr * g[c];
+    }
+    abs += weight * std::abs(g[D]);
+    w += weight;
+    ++pairs;
+  }
+  void add(const Moments& o) {
+    for (int e = 0; e < kEntries; ++e) m[e] += o.m[e];
     abs += o.abs;
     w += o.w;
     pairs += o.pairs;
   }
+  NormalEquations<D> equations() const {
+    NormalEquations<D> eq;
+    int e = 0;
+    for (int r = 0; r < G; ++r)
+      for (int c = r; c < G; ++c, ++e) {
+        if (r < D && c < D) {
+          eq.A(r, c) = m[e];
+          eq.A(c, r) = m[e];
+        } else if (r < D) {
+          eq.b(r) = -m[e];  // b = −Σ w r F
+        } else {
+          eq.sq = m[e];
+        }
+      }
+    eq.abs = abs;
+    eq.w = w;
+    eq.pairs = pairs;
+    return eq;
+  }
 };
 
+// row_and_residual(p, qi, g) fills g[0..D) with F and g[D] with r; returns false to skip the pair.
 template <int D, class RowFn>
 NormalEquations<D> accumulate(const MinimizerInput& in, RowFn row_and_residual) {
   const Matches& m = *in.matches;
   const Eigen::Index n = m.reading_size();
   const Eigen::Index blocks = (n + kBlock - 1) / kBlock;
-  std::vector<NormalEquations<D>> partial(static_cast<size_t>(blocks));
+  std::vector<Moments<D>> partial(static_cast<size_t>(blocks));
+  const float* weights = in.weights->data();
   tbb::parallel_for(Eigen::Index(0), blocks, [&](Eigen::Index bi) {
-    NormalEquations<D> acc;
+    Moments<D> acc;
     const Eigen::Index end = std::min(n, (bi + 1) * kBlock);
+    double g[D + 1];
     for (Eigen::Index i = bi * kBlock; i < end; ++i) {
+      const int count = m.count[static_cast<size_t>(i)];
+      if (count == 0) continue;
       const Eigen::Vector3d p = in.reading->col(i).cast<double>();
-      for (int j = 0; j < m.count[static_cast<size_t>(i)]; ++j) {
+      for (int j = 0; j < count; ++j) {
         const size_t s = static_cast<size_t>(i) * m.knn + j;
-        const double w = (*in.weights)[s];
+        const double w = weights[s];
         if (w <= 0) continue;
-        const std::uint32_t qi = m.reference[s];
-        Eigen::Matrix<double, D, 1> F;
-        double r;
-        if (!row_and_residual(p, qi, F, r)) continue;
-        acc.A.noalias() += w * F * F.transpose();
-        acc.b.noalias() -= w * r * F;
-        acc.sq += w * r * r;
-        acc.abs += w * std::abs(r);
-        acc.w += w;
-        ++acc.pairs;
+        if (!row_and_residual(p, m.reference[s], g)) continue;
+        acc.add(g, w);
       }
     }
     partial[static_cast<size_t>(bi)] = acc;
   });
-  NormalEquations<D> total;
+  Moments<D> total;
   for (const auto& p : partial) total.add(p);
-  return total;
+  return total.equations();
 }
 
 template <int D>
@@ -99,11 +135,15 @@ MinimizerOutput ErrorMinimizer::minimize(const MinimizerInput& in, bool solve_up
     // One path for 6-DOF and 4-DOF: D unknowns, the row F of a pair, and the update from the solution x.
     auto point_to_plane = [&](auto dim, auto row, auto update) {
       constexpr int D = decltype(dim)::value;
-      const auto eq = accumulate<D>(in, [&](const Eigen::Vector3d& p, std::uint32_t qi, Eigen::Matrix<double, D, 1>& F, double& r) {
-        if (valid && (*valid)(0, qi) <= 0) return false;
-        const Eigen::Vector3d n = N.col(qi).cast<double>();
-        r = (p - Q.col(qi).cast<double>()).dot(n);
-        row(p, n, F);
+      const float* Nd = N.data();
+      const float* Qd = Q.data();
+      const float* Vd = valid ? valid->data() : nullptr;
+      const auto eq = accumulate<D>(in, [&](const Eigen::Vector3d& p, std::uint32_t qi, double* g) {
+        if (Vd && Vd[qi] <= 0) return false;
+        const Eigen::Vector3d n(Nd[3 * qi], Nd[3 * qi + 1], Nd[3 * qi + 2]);
+        const Eigen::Vector3d q(Qd[3 * qi], Qd[3 * qi + 1], Qd[3 * qi + 2]);
+        g[D] = (p - q).dot(n);
+        row(p, n, g);
         return true;
       });
       out.normal_matrix = eq.A;
@@ -131,9 +171,10 @@ MinimizerOutput ErrorMinimizer::minimize(const MinimizerInput& in, bool solve_up
     if (!options_.force_4dof)
       return point_to_plane(
           std::integral_constant<int, 6>{},
-          [](const Eigen::Vector3d& p, const Eigen::Vector3d& n, Eigen::Matrix<double, 6, 1>& F) {
-            F.head<3>() = p.cross(n);
-            F.tail<3>() = n;
+          [](const Eigen::Vector3d& p, const Eigen::Vector3d& n, double* F) {
+            const Eigen::Vector3d c = p.cross(n);
+            F[0] = c.x(), F[1] = c.y(), F[2] = c.z();
+            F[3] = n.x(), F[4] = n.y(), F[5] = n.z();
           },
           [&](const Eigen::Matrix<double, 6, 1>& x) {
             const Eigen::Vector3d w = x.head<3>();
@@ -144,9 +185,9 @@ MinimizerOutput ErrorMinimizer::minimize(const MinimizerInput& in, bool solve_up
           });
     return point_to_plane(
         std::integral_constant<int, 4>{},
-        [](const Eigen::Vector3d& p, const Eigen::Vector3d& n, Eigen::Matrix<double, 4, 1>& F) {
-          F(0) = -p.y() * n.x() + p.x() * n.y();  // (ẑ × p)·n
-          F.tail<3>() = n;
+        [](const Eigen::Vector3d& p, const Eigen::Vector3d& n, double* F) {
+          F[0] = -p.y() * n.x() + p.x() * n.y();  // (ẑ × p)·n
+          F[1] = n.x(), F[2] = n.y(), F[3] = n.z();
         },
         [&](const Eigen::Matrix<double, 4, 1>& x) {
           out.delta.linear() = Eigen::AngleAxisd(x(0), Eigen::Vector3d::UnitZ()).toRotationMatrix();

@@ -31,9 +31,12 @@ IcpConfig read_icp_config(config::Section reg) {
   c.matcher.epsilon = m.number("epsilon", 1.0, 0.0, 100.0);
   c.matcher.max_distance = m.number("max_distance", 2.0, 1e-4, 1e4);
   c.matcher.reuse_neighbours = m.flag("reuse_neighbours", true);
-  c.matcher.reuse_extra = m.integer("reuse_extra", 0, 0, 128);
-  c.matcher.reuse_margin = m.number("reuse_margin", 0.5, 0.0, 1e3);
-  c.matcher.reuse_max_step = m.number("reuse_max_step", 0.05, 0.0, 1e3);
+  c.matcher.reuse_extra = m.integer("reuse_extra", c.matcher.reuse_extra, 0, 128);
+  c.matcher.reuse_margin = m.number("reuse_margin", c.matcher.reuse_margin, 0.0, 1e3);
+  c.matcher.reuse_max_step = m.number("reuse_max_step", c.matcher.reuse_max_step, 0.0, 1e3);
+  c.matcher.reuse_anchor_epsilon = m.number("reuse_anchor_epsilon", c.matcher.reuse_anchor_epsilon, 0.0, 100.0);
+  if (c.matcher.reuse_anchor_epsilon > c.matcher.epsilon)
+    throw ConfigError("config: '" + m.path() + ".reuse_anchor_epsilon' must not exceed epsilon");
   m.finish();
 
   auto of = reg.child("outlier_filter");
@@ -120,10 +123,14 @@ const Reference& Icp::reference() const {
 }
 
 IcpResult Icp::register_reading(const PointCloud& reading, const Isometry3& prior) {
-  PointCloud filtered = reading;
-  filtered.drop_invalid(false);  // NaN / inf can never be matched; (0,0,0) is the readers' business
-  apply_filters(config_.reading_filters, filtered);
-  return register_filtered(filtered, prior);
+  const auto t0 = std::chrono::steady_clock::now();
+  // NaN / inf can never be matched; (0,0,0) is the readers' business. Positions only: ICP needs no more.
+  const PointCloud filtered = filtered_points(config_.reading_filters, reading);
+  const double filters_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  IcpResult r = register_filtered(filtered, prior);
+  r.timing.filters = filters_ms;
+  r.timing.total += filters_ms;
+  return r;
 }
 
 IcpResult Icp::register_filtered(const PointCloud& reading, const Isometry3& prior) {
@@ -131,7 +138,14 @@ IcpResult Icp::register_filtered(const PointCloud& reading, const Isometry3& pri
   IcpResult res;
   res.transform = prior;
   res.reading_points = reading.size();
-  auto elapsed = [&] { return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count(); };
+  auto elapsed = [&] {
+    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    res.timing.total = ms;
+    return ms;
+  };
+  using Clock = std::chrono::steady_clock;
+  auto ms_between = [](Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
+  bool first_pass = true;
   const Reference& ref = reference();
   if (reading.empty()) {
     res.stop_reason = StopReason::EmptyReading;
@@ -178,7 +192,7 @@ IcpResult Icp::register_filtered(const PointCloud& reading, const Isometry3& pri
   Eigen::Matrix3Xf reading_normals, reading_normals_c;
   if (normal_filter_) {
     if (!normals) throw Error("the surface normal outlier filter needs reference normals (point_to_plane)");
-    PointCloud tmp(reading.points());
+    PointCloud tmp(P);
     KdTree rtree(tmp.points());
     SurfaceNormalOptions so;
     so.knn = normal_filter_->knn();
@@ -187,16 +201,28 @@ IcpResult Icp::register_filtered(const PointCloud& reading, const Isometry3& pri
   }
 
   auto match_and_weigh = [&]() -> std::size_t {
+    const auto m0 = Clock::now();
     matcher_.match(ref.tree(), Pc, matches);
+    const auto m1 = Clock::now();
+    (first_pass ? res.timing.first_match : res.timing.match) += ms_between(m0, m1);
+    first_pass = false;
     res.kd_searches += matcher_.stats().searches;
     res.kd_reused += matcher_.stats().reused;
-    const std::size_t kept = outlier_filter_.compute(matches, weights);
-    if (!normal_filter_ || kept == 0) return kept;
-    reading_normals_c.noalias() = Tc.linear().cast<float>() * reading_normals;
-    normal_filter_->apply(matches, reading_normals_c, *normals, weights);
-    std::size_t n = 0;
-    for (float w : weights) n += w > 0;
-    return n;
+    std::size_t kept = outlier_filter_.compute(matches, weights);
+    if (normal_filter_ && kept > 0) {
+      reading_normals_c.noalias() = Tc.linear().cast<float>() * reading_normals;
+      normal_filter_->apply(matches, reading_normals_c, *normals, weights);
+      kept = 0;
+      for (float w : weights) kept += w > 0;
+    }
+    res.timing.outlier += ms_between(m1, Clock::now());
+    return kept;
+  };
+  auto minimize = [&](bool solve) {
+    const auto a = Clock::now();
+    MinimizerOutput mo = minimizer_.minimize(in, solve);
+    res.timing.minimizer += ms_between(a, Clock::now());
+    return mo;
   };
 
   bool stopped = false;
@@ -211,7 +237,7 @@ IcpResult Icp::register_filtered(const PointCloud& reading, const Isometry3& pri
       res.time_ms = elapsed();
       return res;
     }
-    const MinimizerOutput mo = minimizer_.minimize(in, true);
+    const MinimizerOutput mo = minimize(true);
     if (!mo.ok) {
       res.stop_reason = StopReason::TooFewPairs;
       res.message = mo.failure;
@@ -289,7 +315,7 @@ IcpResult Icp::register_filtered(const PointCloud& reading, const Isometry3& pri
   // Diagnostics at the solution: one more matching pass, errors and normal matrix without an update.
   transform_reading(Tc);
   match_and_weigh();
-  const MinimizerOutput at = minimizer_.minimize(in, false);
+  const MinimizerOutput at = minimize(false);
   res.pairs = at.pairs;
   res.residual = at.weight_sum > 0 ? at.weighted_abs_error / at.weight_sum : 0.0;
   std::size_t matched_points = 0;

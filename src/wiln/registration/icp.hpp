@@ -51,6 +51,17 @@ struct IterationTrace {
   Eigen::VectorXd eigenvalues;     // of A at this iteration
 };
 
+// Wall-clock time per stage of one registration, ms (the stages of report Fig. 3). Measured with
+// steady_clock around each stage (≈ 20 ns per reading): cheap enough to be always on.
+struct IcpTimings {
+  double filters = 0;      // reading filters and NaN removal (register_reading only)
+  double first_match = 0;  // the first matcher pass (from the prior)
+  double match = 0;        // every later matcher pass, the diagnostic pass at the solution included
+  double outlier = 0;      // outlier filters, all passes
+  double minimizer = 0;    // error minimizer (normal equations and solve), all passes
+  double total = 0;        // = IcpResult::time_ms plus filters
+};
+
 struct IcpResult {
   Isometry3 transform = Isometry3::Identity();  // maps reading points into the reference frame
   bool converged = false;
@@ -66,6 +77,7 @@ struct IcpResult {
   Eigen::Index reading_points = 0;  // after the reading filters
   double time_ms = 0;  // registration only (reference preparation is Reference::preparation_ms)
   std::int64_t kd_searches = 0, kd_reused = 0;  // matcher work, summed over iterations
+  IcpTimings timing;
   std::vector<IterationTrace> trace;  // filled when Icp::set_tracing(true)
   // A transform that may be used: converged, or stopped by the counter checker.
   bool usable() const { return stop_reason == StopReason::Converged || stop_reason == StopReason::MaxIterations; }

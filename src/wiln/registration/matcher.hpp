@@ -2,17 +2,21 @@
 // kd-tree matcher (report §3.2, Table 1: n_m = 7, ε = 1, d_max = 2.0 m; ALGORITHMS.md §1): for every reading
 // point, its n_m nearest reference points closer than d_max; each neighbour is a separate pair.
 //
-// Neighbour reuse. A full kNN search at every ICP iteration is the cost that dominates registration, yet
-// after the first iterations each reading point moves by millimetres. The matcher therefore keeps, per
-// reading point, the M = n_m + extra nearest reference points of an *anchor* position p₀ and their sorted
-// distances d₁ ≤ … ≤ d_M. At a new position p₁ with δ = ‖p₁ − p₀‖, the triangle inequality gives: every one
-// of the first n_m cached points is within d_{n_m} + δ of p₁, and every uncached point is at least d_M − δ
-// away. So when d_M − d_{n_m} > 2δ the n_m nearest neighbours of p₁ are among the cached M, and re-ranking
-// those M by their exact distance to p₁ returns exactly what a fresh search would (with ε = 0; with ε > 0
-// the cached set is the approximate one). When fewer than M points lay within the search radius
-// R = d_max + margin, the cache holds every point within R, and it stays exact while δ ≤ margin.
-// Otherwise the point is searched again and re-anchored. tests/registration checks equality against fresh
-// searches; BENCHMARKS.md measures the saving.
+// Neighbour reuse (docs/registration.md, "Neighbour reuse"). A full kNN search per reading point per ICP
+// iteration is what registration spends its time on, yet after the first iterations each reading point moves
+// by millimetres. So the matcher keeps, per reading point, the M = n_m + extra nearest reference points of an
+// *anchor* position p₀, found by a search with approximation ε_a (reuse_anchor_epsilon, 0 = exact) within
+// R = d_max + margin, and a lower bound B on the distance from p₀ of every point *not* cached:
+// B = d_M / (1+ε_a) when M points were found, R / (1+ε_a) otherwise (the search's own pruning rule).
+//
+// What a fresh search guarantees (libnabo's ε, and nanoflann's pruning with the result bounded by d_max):
+// with W = the k-th returned distance when k were found, else d_max, every point not returned is at least
+// W / (1+ε) away. At a new position p with δ = ‖p − p₀‖, re-ranking the cached points gives k candidates
+// and their W'; every uncached point is at least B − δ away (triangle inequality), so the re-ranked answer
+// carries the same guarantee as a fresh search exactly when B − δ ≥ W' / (1+ε). That is checked per point,
+// per iteration; otherwise the point is searched again and re-anchored. With ε = 0 the answer is the exact
+// kNN (what a fresh exact search returns, up to ties); with ε > 0 it is an answer a fresh search is allowed
+// to give. tests/registration checks both against brute force.
 #include <cstdint>
 #include <vector>
 
@@ -25,8 +29,9 @@ struct MatcherOptions {
   double epsilon = 1.0;       // ε (libnabo semantics)
   double max_distance = 2.0;  // d_max, metres
   bool reuse_neighbours = true;
-  int reuse_extra = 0;            // M − n_m; 0 = automatic (max(4, n_m))
+  int reuse_extra = 0;            // M − n_m; 0 = automatic: none when ε > 0, max(4, n_m) when ε = 0
   double reuse_margin = 0.5;      // R − d_max, metres
+  double reuse_anchor_epsilon = 0.0;  // ε_a of the anchor searches (≤ ε); 0 = exact
   // A point that moved more than this in the last iteration is searched for its n_m neighbours only, without
   // building the cache: the next step would likely break the certificate anyway (large early ICP steps).
   double reuse_max_step = 0.05;   // metres
@@ -59,17 +64,19 @@ class KdTreeMatcher {
   const MatcherStats& stats() const { return stats_; }
 
  private:
+
   MatcherOptions options_;
   int m_ = 0;  // cached neighbours per point
-  // Cache, per reading point: anchor position, M indices and squared distances from the anchor, count;
-  // and the position at the previous match() (its step decides whether building the cache is worth it).
+  // Cache, per reading point: anchor position, M indices and squared distances from the anchor, count,
+  // the bound B on uncached points (0 = no cache); and the position at the previous match() (its step
+  // decides whether building the cache is worth it).
   Eigen::Matrix3Xf anchor_;
+  std::vector<float> cache_bound_;
   Eigen::Matrix3Xf previous_;
   bool have_previous_ = false;
   std::vector<std::uint32_t> cache_idx_;
   std::vector<float> cache_d2_;
   std::vector<std::uint8_t> cache_count_;
-  std::vector<std::uint8_t> cache_valid_;
   MatcherStats stats_;
 };
 

@@ -19,6 +19,8 @@ std::uint64_t splitmix(std::uint64_t& s) {
 }
 }  // namespace
 
+bool ReadingFilter::mark(const Eigen::Matrix3Xf&, std::vector<std::uint8_t>&, Eigen::Index) const { return false; }
+
 RandomSamplingFilter::RandomSamplingFilter(double ratio, std::uint64_t seed) : ratio_(ratio), seed_(seed) {
   if (!(ratio > 0.0 && ratio <= 1.0)) throw ConfigError("random_sampling: ratio must be in (0, 1]");
 }
@@ -30,6 +32,16 @@ void RandomSamplingFilter::apply(PointCloud& cloud) const {
   std::vector<std::uint8_t> keep(static_cast<size_t>(cloud.size()));
   for (auto& k : keep) k = splitmix(s) <= threshold;
   cloud.keep_if(keep);
+}
+
+bool RandomSamplingFilter::mark(const Eigen::Matrix3Xf&, std::vector<std::uint8_t>& keep, Eigen::Index kept) const {
+  if (ratio_ >= 1.0 || kept == 0) return true;
+  // The generator apply() would seed for a cloud of `kept` points, one draw per kept point in order.
+  std::uint64_t s = seed_ ^ (static_cast<std::uint64_t>(kept) * 0x2545F4914F6CDD1DULL);
+  const auto threshold = static_cast<std::uint64_t>(ratio_ * 18446744073709551615.0);
+  for (auto& k : keep)
+    if (k) k = splitmix(s) <= threshold;
+  return true;
 }
 
 BoundingBoxFilter::BoundingBoxFilter(const std::array<double, 6>& box, bool remove_inside)
@@ -49,6 +61,17 @@ void BoundingBoxFilter::apply(PointCloud& cloud) const {
   cloud.keep_if(keep);
 }
 
+bool BoundingBoxFilter::mark(const Eigen::Matrix3Xf& P, std::vector<std::uint8_t>& keep, Eigen::Index) const {
+  for (Eigen::Index i = 0; i < P.cols(); ++i) {
+    auto& k = keep[static_cast<size_t>(i)];
+    if (!k) continue;
+    const bool inside = P(0, i) >= box_[0] && P(0, i) <= box_[1] && P(1, i) >= box_[2] && P(1, i) <= box_[3] &&
+                        P(2, i) >= box_[4] && P(2, i) <= box_[5];
+    k = inside != remove_inside_;
+  }
+  return true;
+}
+
 RadiusFilter::RadiusFilter(double max_radius, double min_radius) : max_(max_radius), min_(min_radius) {
   if (!(max_radius > 0) || min_radius < 0 || min_radius >= max_radius)
     throw ConfigError("radius: need 0 ≤ min_radius < max_radius");
@@ -63,6 +86,17 @@ void RadiusFilter::apply(PointCloud& cloud) const {
     keep[static_cast<size_t>(i)] = r2 <= max2 && r2 >= min2;
   }
   cloud.keep_if(keep);
+}
+
+bool RadiusFilter::mark(const Eigen::Matrix3Xf& P, std::vector<std::uint8_t>& keep, Eigen::Index) const {
+  const double max2 = max_ * max_, min2 = min_ * min_;
+  for (Eigen::Index i = 0; i < P.cols(); ++i) {
+    auto& k = keep[static_cast<size_t>(i)];
+    if (!k) continue;
+    const double r2 = P.col(i).cast<double>().squaredNorm();
+    k = r2 <= max2 && r2 >= min2;
+  }
+  return true;
 }
 
 VoxelGridFilter::VoxelGridFilter(double size) : size_(size) {
@@ -171,6 +205,41 @@ ReadingFilterChain make_reading_filters(config::Section& section, const std::str
 
 void apply_filters(const ReadingFilterChain& chain, PointCloud& cloud) {
   for (const auto& f : chain) f->apply(cloud);
+}
+
+PointCloud filtered_points(const ReadingFilterChain& chain, const PointCloud& reading) {
+  // Works on positions only: every shipped filter looks at positions alone. A filter without a mask form
+  // gets the compacted positions and filters them with apply(); the mask restarts from its output.
+  PointCloud current;
+  const Eigen::Matrix3Xf* P = &reading.points();
+  std::vector<std::uint8_t> keep(static_cast<size_t>(P->cols()));
+  Eigen::Index kept = 0;
+  for (Eigen::Index i = 0; i < P->cols(); ++i) {
+    const bool finite = P->col(i).allFinite();
+    keep[static_cast<size_t>(i)] = finite;
+    kept += finite;
+  }
+  auto compact = [&] {
+    PointCloud c(kept);
+    Eigen::Index j = 0;
+    for (Eigen::Index i = 0; i < P->cols(); ++i)
+      if (keep[static_cast<size_t>(i)]) c.point(j++) = P->col(i);
+    return c;
+  };
+  for (const auto& f : chain) {
+    if (f->mark(*P, keep, kept)) {
+      kept = 0;
+      for (auto k : keep) kept += k;
+      continue;
+    }
+    current = compact();
+    f->apply(current);
+    P = &current.points();
+    keep.assign(static_cast<size_t>(P->cols()), 1);
+    kept = P->cols();
+  }
+  if (P == &current.points() && kept == P->cols()) return current;
+  return compact();
 }
 
 }  // namespace wiln::registration

@@ -20,6 +20,10 @@ class ReadingFilter {
   virtual std::string name() const = 0;
   // Filters in place. Deterministic: the same input gives the same output.
   virtual void apply(PointCloud& cloud) const = 0;
+  // Mask form, for filtered_points(): among the points with keep[i] != 0 (`kept` of them), clears keep[i]
+  // for those apply() would remove from the cloud of the kept points, in order. Returns false when the
+  // filter has no mask form (apply() is used then).
+  virtual bool mark(const Eigen::Matrix3Xf& points, std::vector<std::uint8_t>& keep, Eigen::Index kept) const;
 };
 
 // Keeps each point with probability `ratio` (η_s), drawn from a generator seeded by `seed` and the scan's
@@ -29,6 +33,7 @@ class RandomSamplingFilter : public ReadingFilter {
   explicit RandomSamplingFilter(double ratio, std::uint64_t seed = 0);
   std::string name() const override { return "random_sampling"; }
   void apply(PointCloud& cloud) const override;
+  bool mark(const Eigen::Matrix3Xf& points, std::vector<std::uint8_t>& keep, Eigen::Index kept) const override;
   double ratio() const { return ratio_; }
 
  private:
@@ -43,6 +48,7 @@ class BoundingBoxFilter : public ReadingFilter {
   BoundingBoxFilter(const std::array<double, 6>& box, bool remove_inside = true);
   std::string name() const override { return "bounding_box"; }
   void apply(PointCloud& cloud) const override;
+  bool mark(const Eigen::Matrix3Xf& points, std::vector<std::uint8_t>& keep, Eigen::Index kept) const override;
   const std::array<double, 6>& box() const { return box_; }
 
  private:
@@ -56,6 +62,7 @@ class RadiusFilter : public ReadingFilter {
   RadiusFilter(double max_radius, double min_radius = 0.0);
   std::string name() const override { return "radius"; }
   void apply(PointCloud& cloud) const override;
+  bool mark(const Eigen::Matrix3Xf& points, std::vector<std::uint8_t>& keep, Eigen::Index kept) const override;
   double max_radius() const { return max_; }
 
  private:
@@ -87,5 +94,9 @@ ReadingFilterChain make_reading_filters(config::Section& section, const std::str
 ReadingFilterChain table1_reading_filters();
 
 void apply_filters(const ReadingFilterChain& chain, PointCloud& cloud);
+// The positions ICP needs from a raw reading: non-finite points dropped, then the chain — exactly the points
+// (and order) of drop_invalid(false) + apply_filters(), without copying and compacting every descriptor after
+// every filter (one mask, one gather; measured in BENCHMARKS.md). The result has no descriptors.
+PointCloud filtered_points(const ReadingFilterChain& chain, const PointCloud& reading);
 
 }  // namespace wiln::registration

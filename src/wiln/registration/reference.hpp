@@ -18,7 +18,9 @@ struct ReferenceOptions {
 
 class Reference {
  public:
-  // Throws wiln::Error for an empty cloud or non-finite points.
+  // Throws wiln::Error for an empty cloud or non-finite points. The cloud is taken by value and centered in
+  // place: pass it with std::move to avoid copying a million-point map (a copy of 1.5 M points with normals
+  // and view directions is ≈ 40 MB, ≈ 15 ms).
   Reference(PointCloud cloud, const ReferenceOptions& options, bool need_normals = true);
   // The kd-tree refers to this object's points: not copyable, not movable (hold it by pointer).
   Reference(const Reference&) = delete;

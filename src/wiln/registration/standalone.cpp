@@ -54,9 +54,7 @@ void StandaloneRegistration::set_tracing(bool on) {
 StandaloneResult StandaloneRegistration::register_reading(const PointCloud& reading, const Isometry3& initial) {
   const auto t0 = std::chrono::steady_clock::now();
   StandaloneResult out;
-  PointCloud filtered = reading;
-  filtered.drop_invalid(false);
-  apply_filters(config_.chain.reading_filters, filtered);
+  const PointCloud filtered = filtered_points(config_.chain.reading_filters, reading);
   Isometry3 T = initial;
   for (size_t i = 0; i < coarse_.size(); ++i) {
     IcpResult r = coarse_[i].register_filtered(filtered, T);
