@@ -29,6 +29,8 @@ find_package(nanoflann REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(TBB REQUIRED)
 find_package(Threads REQUIRED)
+find_package(SQLite3 REQUIRED)
+find_package(ZLIB REQUIRED)
 
 add_subdirectory(src/wiln)
 add_subdirectory(apps)

@@ -180,9 +180,12 @@ TEST(RunSeries, CsvRoundTripAndErrors) {
   const std::string truncated = text.substr(0, text.size() - 30);
   EXPECT_NE(error_of(truncated).find("line 1001"), std::string::npos) << error_of(truncated);
   EXPECT_NE(error_of("t,x\n1,2\n").find("line 1: header"), std::string::npos);
-  EXPECT_NE(error_of(header + "1,2,3,4,5,6,7,8,abc\n").find("field 9 is not a number"), std::string::npos);
-  EXPECT_NE(error_of(header + "1,2,3,4,5,6.5,7,8,9\n").find("icp_iterations"), std::string::npos);
-  EXPECT_NE(error_of(header + "2,0,nan,nan,nan,-1,nan,nan,nan\n1,0,nan,nan,nan,-1,nan,nan,nan\n").find("line 3"),
+  EXPECT_NE(error_of(header + "1,2,3,4,5,6,7,8,abc,nan,1,nan,nan\n").find("field 9 is not a number"), std::string::npos);
+  EXPECT_NE(error_of(header + "1,2,3,4,5,6.5,7,8,9,nan,1,nan,nan\n").find("icp_iterations"), std::string::npos);
+  EXPECT_NE(error_of(header + "1,2,3,4,5,6,7,8,9,nan,2,nan,nan\n").find("accepted"), std::string::npos);
+  EXPECT_NE(error_of(header + "1,2,3,4,5,6,7,8,9\n").find("9 fields, expected 13"), std::string::npos);
+  EXPECT_NE(error_of(header + "2,0,nan,nan,nan,-1,nan,nan,nan,nan,-1,nan,nan\n1,0,nan,nan,nan,-1,nan,nan,nan,nan,-1,nan,nan\n")
+                .find("line 3"),
             std::string::npos);
   EXPECT_NE(error_of("").find("empty"), std::string::npos);
   EXPECT_THROW(read_series_csv(dir / "missing.csv"), FileError);

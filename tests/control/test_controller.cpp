@@ -368,7 +368,7 @@ TEST(ControllerConfig, Table1DefaultsStrictKeysAndThePartFile) {
   EXPECT_NE(error("path_following: {v_min: 2.0}\n").find("exceeds v_max"), std::string::npos);
   EXPECT_NE(error("path_following: {tau_g: -1}\n").find("out of range"), std::string::npos);
 
-  const auto part = config::load_file((wiln::test::source_dir() / "config" / "path_following.yaml.part").string());
+  const auto part = config::load_file((wiln::test::source_dir() / "config" / "wiln.yaml").string());
   const ControllerConfig f = read_controller_config(config::Section(part["path_following"], "path_following"));
   EXPECT_EQ(f.k, d.k);
   EXPECT_EQ(f.K_h, d.K_h);

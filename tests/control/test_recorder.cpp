@@ -274,8 +274,11 @@ TEST(Recorder, ConfigIsStrictAndThePartFileHoldsTheDefaults) {
   } catch (const ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("teach.dref"), std::string::npos) << e.what();
   }
-  const auto part = config::load_file((wiln::test::source_dir() / "config" / "teach.yaml.part").string());
-  const RecorderConfig f = read_recorder_config(config::Section(part["teach"], "teach"));
+  // The shipped config/wiln.yaml's teach section (it also holds the teach localization checks, read elsewhere).
+  const auto part = config::load_file((wiln::test::source_dir() / "config" / "wiln.yaml").string());
+  config::Section teach(part["teach"], "teach");
+  RecorderConfig f;
+  read_recorder_keys(teach, f);
   const RecorderConfig d;
   EXPECT_EQ(f.d_ref, d.d_ref);
   EXPECT_EQ(f.d_ref, 0.05);  // Table 1

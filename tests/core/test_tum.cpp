@@ -23,8 +23,8 @@ TEST(Tum, RejectsBadLinesNamingThem) {
     }
     return std::string("no error");
   };
-  EXPECT_NE(message("1 2 3\n").find("bad.tum:1"), std::string::npos);
-  EXPECT_NE(message("1 0 0 0 0 0 0 1\n2 0 0 0 0 0 0 1 9\n").find("bad.tum:2"), std::string::npos);
+  EXPECT_NE(message("1 2 3\n").find("bad.tum: line 1"), std::string::npos);
+  EXPECT_NE(message("1 0 0 0 0 0 0 1\n2 0 0 0 0 0 0 1 9\n").find("bad.tum: line 2"), std::string::npos);
   EXPECT_NE(message("1 0 0 nan 0 0 0 1\n").find("non-finite"), std::string::npos);
   EXPECT_NE(message("1 0 0 0 0 0 0 2\n").find("quaternion"), std::string::npos);
   EXPECT_NE(message("2 0 0 0 0 0 0 1\n1 0 0 0 0 0 0 1\n").find("not after"), std::string::npos);

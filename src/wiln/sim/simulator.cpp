@@ -41,6 +41,15 @@ void Simulator::reset(double x, double y, double yaw) {
   wall_start_.reset();
 }
 
+void Simulator::teleport(double x, double y, double yaw) {
+  vehicle_.reset(world_, x, y, yaw);
+  poses_ = PoseBuffer(1.0);
+  poses_.push(t_, vehicle_.state().pose());
+  imu_history_ = 0;
+  in_collision_ = false;
+  reported_immobilized_ = false;
+}
+
 double Simulator::sky_occlusion(const Eigen::Vector2d& p) const {
   double sum = world_.canopy.sample(p);
   int n = 1;

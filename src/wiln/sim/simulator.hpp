@@ -54,6 +54,9 @@ class Simulator {
             std::shared_ptr<const Scene> scene = nullptr);
 
   void reset(double x, double y, double yaw);
+  // Moves the vehicle (at rest) to a new pose without resetting the clock: an operator repositioning the robot
+  // during an intervention. The IMU restarts its differences so the jump is not felt as an acceleration.
+  void teleport(double x, double y, double yaw);
   StepOutput step(double dt, const Command& cmd);
 
   double time() const { return t_; }

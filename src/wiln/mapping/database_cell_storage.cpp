@@ -1,0 +1,25 @@
+#include "wiln/mapping/database_cell_storage.hpp"
+
+#include "wiln/core/error.hpp"
+
+namespace wiln::mapping {
+
+DatabaseCellStorage::DatabaseCellStorage(const std::filesystem::path& file, const std::string& map, bool writable)
+    : file_(file), map_(map), writable_(writable) {
+  db_ = std::make_unique<store::MapDatabase>(
+      file, writable ? store::MapDatabase::Access::ReadWrite : store::MapDatabase::Access::ReadOnly);
+  (void)db_->info(map);  // throws, listing the maps there are, when `map` is not one of them
+}
+
+std::vector<CellKey> DatabaseCellStorage::keys() { return db_->cell_keys(map_); }
+
+std::optional<PointCloud> DatabaseCellStorage::read(const CellKey& key) { return db_->read_cell(map_, key); }
+
+void DatabaseCellStorage::write(const std::vector<std::pair<CellKey, const PointCloud*>>& cells) {
+  if (!writable_) throw Error(describe() + ": opened read-only, cannot write cells");
+  db_->write_cells(map_, cells);
+}
+
+std::string DatabaseCellStorage::describe() const { return "map '" + map_ + "' in " + file_.string(); }
+
+}  // namespace wiln::mapping

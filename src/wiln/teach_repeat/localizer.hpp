@@ -1,0 +1,95 @@
+#pragma once
+// Localization of every lidar sweep in the map (report §3.6, Fig. 6): the 100 Hz prior (Madgwick + wheel
+// odometry, §3.1) deskews the sweep and predicts the lidar pose; ICP (§3.2) refines it against the local map.
+//
+// Frames: the prior integrates in its own odometry frame 𝒪 (drifts); the map frame 𝒢 is the teach's. The
+// localizer keeps the correction T_𝒢𝒪, updated by each accepted registration, so that the robot pose at any
+// instant (the controller runs at 20 Hz, between sweeps) is T_𝒢ℛ(t) = T_𝒢𝒪 · T_𝒪ℛ(t) from the newest prior.
+//
+// A registration is accepted only when it passes the checks of issue 6: the ICP stopped usably (converged or
+// hit i_max), its overlap is above a floor, and it did not jump from the prior further than the prior can
+// plausibly be wrong in one sweep. A rejected sweep leaves the correction unchanged and says why.
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "wiln/core/config.hpp"
+#include "wiln/core/point_cloud.hpp"
+#include "wiln/core/transform.hpp"
+#include "wiln/prior/deskew.hpp"
+#include "wiln/prior/prior_config.hpp"
+#include "wiln/prior/prior_integrator.hpp"
+#include "wiln/registration/icp.hpp"
+
+namespace wiln::teach_repeat {
+
+struct LocalizationChecks {
+  // Share of filtered reading points with an accepted pair (IcpResult::overlap). With η_d = 0.7 a perfect
+  // match reads ≤ 0.7; half of that means half the scan no longer resembles the map.
+  double min_overlap = 0.35;
+  // Largest plausible prior error accumulated over one sweep interval: wheel odometry slips a few percent on
+  // snow, so at 1.5 m/s a 0.1 s sweep cannot move the estimate by a metre. A bigger correction is a wrong
+  // ICP minimum (the report's R11: "a large drift in localization"), not a measurement.
+  double max_jump_translation = 0.5;  // m
+  double max_jump_rotation = 0.1;     // rad (5.7°)
+};
+
+LocalizationChecks read_localization_checks(config::Section section);
+
+struct LocalizerConfig {
+  prior::PriorConfig prior;
+  registration::IcpConfig icp;
+  LocalizationChecks checks;
+};
+
+struct SweepLocalization {
+  double t = 0;                                   // time the (deskewed) sweep refers to
+  bool accepted = false;
+  std::string cause;                              // why it was rejected ("" when accepted)
+  Isometry3 prior_map_lidar = Isometry3::Identity();    // T_𝒢ℒ predicted
+  Isometry3 map_lidar = Isometry3::Identity();          // T_𝒢ℒ estimated (= prior when rejected)
+  Isometry3 map_robot = Isometry3::Identity();          // T_𝒢ℛ at t
+  double jump_translation = 0, jump_rotation = 0; // |prior⁻¹ · estimate|
+  registration::IcpResult icp;
+  prior::DeskewReport deskew;
+  double deskew_ms = 0, icp_ms = 0;
+};
+
+class Localizer {
+ public:
+  explicit Localizer(LocalizerConfig config);
+
+  // Sensor streams, in time order per stream (wheels before the IMU sample that should use them).
+  void add_imu(const prior::ImuSample& s) { integrator_.add_imu(s); }
+  void add_wheels(const prior::WheelSample& w) { integrator_.add_wheels(w); }
+  bool prior_ready() const { return !integrator_.trajectory().empty(); }
+  double prior_newest() const;
+
+  // Sets the map pose of the robot at time t (teach: identity at the start; repeat: the operator-given pose).
+  void initialize(const Isometry3& map_robot, double t);
+  bool initialized() const { return initialized_; }
+
+  // T_𝒢ℛ at t through the newest prior (throws wiln::Error if the prior does not cover t).
+  Isometry3 robot_pose(double t) const;
+  Isometry3 lidar_pose(double t) const { return robot_pose(t) * config_.prior.robot_to_lidar; }
+
+  // Deskews `sweep` in place (lidar frame, per-point time) and registers it against `reference` (map frame).
+  // Throws wiln::Error only for programming errors (not initialized); every sensor or ICP problem is a
+  // rejected SweepLocalization with its cause.
+  SweepLocalization localize(PointCloud& sweep, std::shared_ptr<const registration::Reference> reference);
+
+  const LocalizerConfig& config() const { return config_; }
+  const prior::PriorIntegrator& integrator() const { return integrator_; }
+  const Isometry3& map_from_odometry() const { return map_odom_; }
+
+ private:
+  LocalizerConfig config_;
+  prior::Warnings warnings_;
+  prior::PriorIntegrator integrator_;
+  prior::Deskewer deskewer_;
+  registration::Icp icp_;
+  Isometry3 map_odom_ = Isometry3::Identity();
+  bool initialized_ = false;
+};
+
+}  // namespace wiln::teach_repeat

@@ -1,0 +1,67 @@
+#pragma once
+// The repeat phase (report §3.4–3.5, Fig. 6 in red): the map and the reference path are loaded from the
+// database, the voxel manager keeps the local map around the robot (read-only: no map update in repeat, as
+// the report chose), every sweep is localized, and the orthogonal-exponential controller steers along x_ref.
+//
+// States. WaitingForPose → (operator-given pose) Initializing → Following ⇄ Stopped → NeedsOperator, and
+// GoalReached / Refused at the end. A localization failure (ICP checker failure, overlap below the floor, a jump
+// between prior and ICP beyond the bound) stops the robot at once; `recover_sweeps` good sweeps in a row resume
+// it, otherwise the session asks for an operator (an intervention), who gives a pose again. The controller's
+// safety stop (τ_w) also needs the operator.
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "wiln/control/oe_controller.hpp"
+#include "wiln/control/reference_path.hpp"
+#include "wiln/prior/samples.hpp"
+#include "wiln/teach_repeat/pipeline_config.hpp"
+#include "wiln/teach_repeat/session.hpp"
+
+namespace wiln::teach_repeat {
+
+enum class RepeatState { WaitingForPose, Initializing, Following, Stopped, NeedsOperator, GoalReached, Refused };
+const char* to_string(RepeatState s);
+
+struct RepeatEvent {
+  double t = 0;
+  std::string kind;   // "initialized", "localization_stop", "resumed", "intervention", "refused", "goal"
+  std::string cause;
+  double s = 0;       // arc length along the path where it happened
+};
+
+class RepeatSession {
+ public:
+  // Loads map `name` and its trajectory `trajectory` from `db` (from its end, reversed, if from_end).
+  RepeatSession(const PipelineConfig& config, const std::filesystem::path& db, const std::string& name,
+                bool from_end, const std::string& trajectory = "path");
+  ~RepeatSession();
+  RepeatSession(const RepeatSession&) = delete;
+  RepeatSession& operator=(const RepeatSession&) = delete;
+
+  const control::ReferencePath& path() const;
+  void add_imu(const prior::ImuSample& s);
+  void add_wheels(const prior::WheelSample& w);
+  bool prior_ready() const;
+  double prior_newest() const;
+
+  // The operator's pose of the robot in the map at t (the report's markers); starts Initializing.
+  void give_pose(const Isometry3& map_robot, double t);
+  SweepRecord process_sweep(PointCloud sweep);
+  // The command for time t (zero unless Following). Also applies the controller's stops.
+  control::ControlOutput command(double t);
+  std::optional<Isometry3> robot_pose(double t) const;  // nullopt before a pose was given
+
+  RepeatState state() const;
+  std::vector<RepeatEvent> take_events();
+  const control::ControlOutput& last_control() const;
+
+ private:
+  struct State;
+  std::unique_ptr<State> s_;
+};
+
+}  // namespace wiln::teach_repeat

@@ -1,0 +1,162 @@
+#include "wiln/teach_repeat/teach_session.hpp"
+
+#include <chrono>
+
+#include "wiln/control/reference_path_recorder.hpp"
+#include "wiln/core/error.hpp"
+#include "wiln/mapping/database_cell_storage.hpp"
+#include "wiln/mapping/mapper.hpp"
+
+namespace wiln::teach_repeat {
+
+namespace {
+double ms_between(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::time_point b) {
+  return std::chrono::duration<double, std::milli>(b - a).count();
+}
+// Checkpoint cadence: cells and the path so far reach the database every this many sweeps (10 s at 10 Hz), so
+// a teach killed at any moment loses at most that much of its end.
+constexpr std::int64_t kCheckpointSweeps = 100;
+}  // namespace
+
+struct TeachSession::State {
+  PipelineConfig config;
+  std::string name;
+  store::MapDatabase db;
+  Localizer localizer;
+  mapping::Mapper mapper;
+  control::ReferencePathRecorder recorder;
+  std::int64_t sweeps = 0, rejected = 0, map_updates = 0;
+  bool finished = false;
+
+  State(const PipelineConfig& c, const std::filesystem::path& file, const std::string& n, store::MapMetadata meta,
+        bool replace)
+      : config(c),
+        name(n),
+        db(file, store::MapDatabase::Access::ReadWrite),
+        localizer(c.localizer),
+        mapper(c.mapping, create(db, file, n, meta, replace), mapping::MapMode::Teach),
+        recorder(c.recorder) {}
+
+  static std::shared_ptr<mapping::CellStorage> create(store::MapDatabase& db, const std::filesystem::path& file,
+                                                      const std::string& n, store::MapMetadata meta, bool replace) {
+    meta.extra["complete"] = "false";
+    db.create_map(n, meta, replace);
+    return std::make_shared<mapping::DatabaseCellStorage>(file, n, /*writable=*/true);
+  }
+
+  void save_path(const ReferenceTrajectory& path) {
+    if (path.size() >= 2) db.write_trajectory(name, "path", path);
+  }
+};
+
+TeachSession::TeachSession(const PipelineConfig& config, const std::filesystem::path& db, const std::string& name,
+                           store::MapMetadata metadata, bool replace)
+    : s_(std::make_unique<State>(config, db, name, std::move(metadata), replace)) {}
+
+TeachSession::~TeachSession() {
+  if (!s_ || s_->finished) return;
+  // An interrupted teach (exception, early return): keep what was mapped and the path so far.
+  try {
+    s_->mapper.flush();
+    s_->save_path(s_->recorder.committed());
+    s_->db.set_metadata(s_->name, "complete", "false");
+    s_->db.set_metadata(s_->name, "interrupted_after_sweeps", std::to_string(s_->sweeps));
+  } catch (...) {
+    // Destructors must not throw; what was committed before stays committed.
+  }
+}
+
+void TeachSession::add_imu(const prior::ImuSample& s) { s_->localizer.add_imu(s); }
+void TeachSession::add_wheels(const prior::WheelSample& w) { s_->localizer.add_wheels(w); }
+bool TeachSession::prior_ready() const { return s_->localizer.prior_ready(); }
+double TeachSession::prior_newest() const { return s_->localizer.prior_newest(); }
+void TeachSession::start(const Isometry3& map_robot, double t) { s_->localizer.initialize(map_robot, t); }
+bool TeachSession::started() const { return s_->localizer.initialized(); }
+Isometry3 TeachSession::robot_pose(double t) const { return s_->localizer.robot_pose(t); }
+const ReferenceTrajectory& TeachSession::path_so_far() const { return s_->recorder.committed(); }
+std::int64_t TeachSession::sweeps() const { return s_->sweeps; }
+std::int64_t TeachSession::rejected_sweeps() const { return s_->rejected; }
+
+SweepRecord TeachSession::process_sweep(PointCloud sweep) {
+  auto& s = *s_;
+  if (s.finished) throw Error("teach: process_sweep() after finish()");
+  SweepRecord rec;
+  const auto t0 = std::chrono::steady_clock::now();
+  const bool first = s.map_updates == 0;
+  std::shared_ptr<const registration::Reference> reference;
+  if (!first) {
+    reference = s.mapper.reference();
+    if (!reference) reference = s.mapper.reference(0);  // the first snapshot: wait for it once
+  }
+  const auto t1 = std::chrono::steady_clock::now();
+  rec.reference_ms = ms_between(t0, t1);
+  rec.localization = s.localizer.localize(sweep, reference);
+  auto& loc = rec.localization;
+  ++s.sweeps;
+  if (first && loc.cause == "no reference map") {
+    // The first sweep founds the map at the start pose (𝒢 = the robot frame at the start).
+    loc.accepted = true;
+    loc.cause.clear();
+  }
+  if (loc.accepted) {
+    const auto t2 = std::chrono::steady_clock::now();
+    const auto stats = s.mapper.update(sweep, loc.map_lidar, first ? std::optional<double>() : loc.icp.overlap);
+    rec.map_update_ms = ms_between(t2, std::chrono::steady_clock::now());
+    if (stats.updated) ++s.map_updates;
+  } else {
+    ++s.rejected;
+    s.mapper.localize(loc.map_lidar);  // keep the window following the prior
+  }
+  // The reference path continues through rejected sweeps (on the prior): the robot did drive there.
+  s.recorder.add(loc.t, loc.map_robot);
+  rec.local_map_points = s.mapper.local_points();
+  rec.loaded_cells = static_cast<std::int64_t>(s.mapper.loaded_cells());
+  if (s.sweeps % kCheckpointSweeps == 0) {
+    s.mapper.checkpoint();
+    s.save_path(s.recorder.committed());
+  }
+  rec.processing_ms = ms_between(t0, std::chrono::steady_clock::now());
+  return rec;
+}
+
+ReferenceTrajectory TeachSession::finish(const ExtraTrajectories& extra) {
+  auto& s = *s_;
+  if (s.finished) throw Error("teach: finish() called twice");
+  s.mapper.flush();
+  ReferenceTrajectory path = s.recorder.finish();
+  s.save_path(path);
+  if (extra)
+    for (const auto& [n, traj] : extra(path)) s.db.write_trajectory(s.name, n, traj);
+  s.db.set_metadata(s.name, "sweeps", std::to_string(s.sweeps));
+  s.db.set_metadata(s.name, "rejected_sweeps", std::to_string(s.rejected));
+  s.db.set_metadata(s.name, "complete", "true");
+  s.finished = true;
+  return path;
+}
+
+// ---- repeat side --------------------------------------------------------------------------------------------
+
+namespace {
+class RepeatMap final : public LocalMapSource {
+ public:
+  RepeatMap(const PipelineConfig& c, const std::filesystem::path& db, const std::string& name)
+      : mapper_(c.mapping, std::make_shared<mapping::DatabaseCellStorage>(db, name, /*writable=*/false),
+                mapping::MapMode::Repeat) {}
+  std::shared_ptr<const registration::Reference> reference_at(const Isometry3& sensor) override {
+    mapper_.localize(sensor);
+    return mapper_.reference();
+  }
+  std::int64_t local_points() const override { return mapper_.local_points(); }
+  std::int64_t loaded_cells() const override { return static_cast<std::int64_t>(mapper_.loaded_cells()); }
+
+ private:
+  mapping::Mapper mapper_;
+};
+}  // namespace
+
+std::unique_ptr<LocalMapSource> open_repeat_map(const PipelineConfig& config, const std::filesystem::path& db,
+                                                const std::string& name) {
+  return std::make_unique<RepeatMap>(config, db, name);
+}
+
+}  // namespace wiln::teach_repeat

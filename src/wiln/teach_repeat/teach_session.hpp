@@ -1,0 +1,57 @@
+#pragma once
+// The teach phase (report §3.4, Fig. 6 in blue): each sweep is deskewed, registered against the local map,
+// inserted into it (ρ, normals, dynamic filter), and the voxel manager moves cells between RAM and the map
+// database; the robot poses are kept every d_ref as the reference path. Everything reaches the database as it
+// goes: an interrupted teach (crash, kill, exception) keeps every committed cell and the path recorded so far,
+// and the map's metadata says the teach did not finish ("complete: false").
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "wiln/core/point_cloud.hpp"
+#include "wiln/core/reference_path.hpp"
+#include "wiln/prior/samples.hpp"
+#include "wiln/store/map_database.hpp"
+#include "wiln/teach_repeat/pipeline_config.hpp"
+#include "wiln/teach_repeat/local_map_source.hpp"
+#include "wiln/teach_repeat/session.hpp"
+
+namespace wiln::teach_repeat {
+
+class TeachSession {
+ public:
+  // Creates map `name` in `db` (refuses an existing name unless replace). Throws wiln::Error.
+  TeachSession(const PipelineConfig& config, const std::filesystem::path& db, const std::string& name,
+               store::MapMetadata metadata, bool replace = false);
+  ~TeachSession();  // without finish(): flushes what it can and leaves the map marked incomplete
+  TeachSession(const TeachSession&) = delete;
+  TeachSession& operator=(const TeachSession&) = delete;
+
+  void add_imu(const prior::ImuSample& s);
+  void add_wheels(const prior::WheelSample& w);
+  bool prior_ready() const;
+  double prior_newest() const;
+  // The robot's map pose at t (the map frame 𝒢 is the robot frame at the start by convention: identity).
+  void start(const Isometry3& map_robot, double t);
+  bool started() const;
+
+  SweepRecord process_sweep(PointCloud sweep);
+  Isometry3 robot_pose(double t) const;
+
+  // Flushes every loaded cell, writes the reference path — and the trajectories `extra` makes from it (e.g. the
+  // simulator's ground truth at the same instants) — and marks the map complete. Returns the reference path.
+  using ExtraTrajectories =
+      std::function<std::vector<std::pair<std::string, ReferenceTrajectory>>(const ReferenceTrajectory&)>;
+  ReferenceTrajectory finish(const ExtraTrajectories& extra = {});
+  // Path so far (decided poses).
+  const ReferenceTrajectory& path_so_far() const;
+  std::int64_t sweeps() const;
+  std::int64_t rejected_sweeps() const;
+
+ private:
+  struct State;
+  std::unique_ptr<State> s_;
+};
+
+}  // namespace wiln::teach_repeat

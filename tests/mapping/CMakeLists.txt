@@ -1,0 +1,5 @@
+file(GLOB WILN_MAPPING_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+if(NOT TARGET wiln_store)
+  list(FILTER WILN_MAPPING_TESTS EXCLUDE REGEX "(test_database|test_offline)[^/]*\\.cpp$")
+endif()
+wiln_add_test(wiln_mapping_tests SOURCES ${WILN_MAPPING_TESTS} DEPS wiln_mapping LABELS mapping)

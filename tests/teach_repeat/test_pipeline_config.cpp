@@ -1,0 +1,49 @@
+#include <gtest/gtest.h>
+
+#include "test_support.hpp"
+#include "wiln/core/error.hpp"
+#include "wiln/teach_repeat/pipeline_config.hpp"
+
+using namespace wiln;
+
+namespace {
+std::string error_of(const std::string& yaml) {
+  try {
+    teach_repeat::read_pipeline_config(config::Document::from_string(yaml), yaml);
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "no error";
+}
+}  // namespace
+
+TEST(PipelineConfig, ShippedFileReadsEverySectionWithTable1Values) {
+  const auto c = teach_repeat::load_pipeline_config((test::source_dir() / "config" / "wiln.yaml").string());
+  EXPECT_DOUBLE_EQ(c.mapping.min_distance_new_point, 0.1);  // ρ
+  EXPECT_DOUBLE_EQ(c.mapping.cell_size, 20.0);              // v_s
+  EXPECT_EQ(c.mapping.surface_normals.knn, 15);              // n_n
+  EXPECT_DOUBLE_EQ(c.mapping.dynamic_filter.threshold, 0.8); // τ_d
+  EXPECT_DOUBLE_EQ(c.recorder.d_ref, 0.05);
+  EXPECT_DOUBLE_EQ(c.controller.k, 0.4);
+  EXPECT_DOUBLE_EQ(c.controller.K_h, 3.0);
+  EXPECT_DOUBLE_EQ(c.controller.tau_w, 1.0);
+  EXPECT_DOUBLE_EQ(c.controller.tau_g, 0.15);
+  EXPECT_DOUBLE_EQ(c.localizer.icp.trimmed_ratio, 0.7);      // η_d
+  EXPECT_EQ(c.repeat.init_sweeps, 3);
+  EXPECT_FALSE(c.yaml.empty());
+}
+
+TEST(PipelineConfig, DefaultsWithoutAFileAreTheSame) {
+  const auto c = teach_repeat::load_pipeline_config("");
+  EXPECT_DOUBLE_EQ(c.mapping.min_distance_new_point, 0.1);
+  EXPECT_DOUBLE_EQ(c.controller.v_nom, 1.5);
+  EXPECT_DOUBLE_EQ(c.repeat.checks.min_overlap, 0.35);
+}
+
+TEST(PipelineConfig, WrongKeysAndInconsistenciesAreErrorsNamingThem) {
+  EXPECT_NE(error_of("repeat: {init_sweps: 3}\n").find("repeat.init_sweps"), std::string::npos);
+  EXPECT_NE(error_of("repeat: {init_sweeps: 5, init_attempts: 2}\n").find("init_attempts"), std::string::npos);
+  EXPECT_NE(error_of("teach: {localization: {min_overlap: 2}}\n").find("min_overlap"), std::string::npos);
+  EXPECT_NE(error_of("mapping: {sensor_range: 50}\n").find("sensor_range"), std::string::npos);
+  EXPECT_NE(error_of("path_following: {v_min: 2.0}\n").find("v_min"), std::string::npos);
+}
