@@ -129,7 +129,7 @@ void BM_MapUpdateForest(benchmark::State& state) {
   ForestMap& fm = forest_map();
   Mapper& mapper = *fm.mapper;
   std::vector<double> total, cpu, dyn, ins, nrm, vox;
-  double updated = 0, inserted = 0, normals = 0, dirty = 0, removed = 0, in_range = 0, culled = 0, blocks = 0, scan_pts = 0;
+  double updated = 0, occluded = 0, searched = 0, inserted = 0, normals = 0, dirty = 0, removed = 0, in_range = 0, culled = 0, blocks = 0, scan_pts = 0;
   for (auto _ : state) {
     state.PauseTiming();
     const PointCloud scan = forest().sweep(fm.s);
@@ -140,6 +140,8 @@ void BM_MapUpdateForest(benchmark::State& state) {
     total.push_back(st.total_ms);
     cpu.push_back(st.cpu_ms);
     updated += static_cast<double>(st.dynamic.points_updated);
+    occluded += static_cast<double>(st.dynamic.points_occluded);
+    searched += static_cast<double>(st.dynamic.points_searched);
     dyn.push_back(st.dynamic_ms);
     ins.push_back(st.insert_ms);
     nrm.push_back(st.normals_ms);
@@ -157,6 +159,8 @@ void BM_MapUpdateForest(benchmark::State& state) {
   state.counters["median_ms"] = percentile(total, 0.5);
   state.counters["median_cpu_ms"] = percentile(cpu, 0.5);
   state.counters["map_updated"] = updated / n;
+  state.counters["map_occluded"] = occluded / n;
+  state.counters["map_searched"] = searched / n;
   state.counters["p90_ms"] = percentile(total, 0.9);
   state.counters["max_ms"] = percentile(total, 1.0);
   state.counters["dynamic_ms"] = percentile(dyn, 0.5);

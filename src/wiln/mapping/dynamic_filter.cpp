@@ -1,6 +1,9 @@
 #include "wiln/mapping/dynamic_filter.hpp"
 
 #include <algorithm>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <cmath>
 
 #include "wiln/core/error.hpp"
@@ -80,13 +83,15 @@ std::optional<float> update_probability_dynamic_surface(float p, const Eigen::Ve
 // ---- AngularIndex -----------------------------------------------------------------------------------------
 
 int AngularIndex::row_of(float phi) const {
-  const int r = static_cast<int>(std::floor((phi + 0.5f * kPi) / bin_phi_));
+  const int r = static_cast<int>(std::floor((phi + 0.5f * kPi) * inv_bin_phi_));
   return std::clamp(r, 0, rows_ - 1);
 }
 
 int AngularIndex::col_of(float theta) const {
-  int c = static_cast<int>(std::floor((theta + kPi) / bin_theta_)) % cols_;
-  if (c < 0) c += cols_;
+  int c = static_cast<int>(std::floor((theta + kPi) * inv_bin_theta_));
+  // θ is within [−π, π] up to rounding (and a little beyond for window bounds): wrap without a division.
+  while (c >= cols_) c -= cols_;
+  while (c < 0) c += cols_;
   return c;
 }
 
@@ -96,6 +101,8 @@ void AngularIndex::build(const Eigen::Matrix3Xf& pts, float bin, float eps_a, fl
   rows_ = std::max(1, static_cast<int>(std::lround(kPi / bin)));
   bin_theta_ = kTwoPi / static_cast<float>(cols_);
   bin_phi_ = kPi / static_cast<float>(rows_);
+  inv_bin_theta_ = 1.0f / bin_theta_;
+  inv_bin_phi_ = 1.0f / bin_phi_;
   entries_.clear();
   levels_.clear();
   start_.clear();
@@ -133,6 +140,12 @@ void AngularIndex::build(const Eigen::Matrix3Xf& pts, float bin, float eps_a, fl
   {
     std::vector<std::uint32_t> fill(start_.begin(), start_.end() - 1);
     for (std::size_t i = 0; i < raw.size(); ++i) entries_[fill[bin_of[i]]++] = raw[i];
+  }
+  phis_.resize(entries_.size());
+  thetas_.resize(entries_.size());
+  for (std::size_t i = 0; i < entries_.size(); ++i) {
+    phis_[i] = entries_[i].phi;
+    thetas_[i] = entries_[i].theta;
   }
 
   // Max-reach pyramid.
@@ -188,23 +201,21 @@ int AngularIndex::nearest(float phi, float theta, float max_sq, float& sq) const
   float best = max_sq;
   int found = -1;
   const int cr = row_of(phi), cc = col_of(theta);
-  const float phi_base = -0.5f * kPi, theta_base = -kPi;
-  // Distance from theta to column c's interval, wrapped.
-  auto col_gap = [&](int c) {
-    const float lo = theta_base + static_cast<float>(c) * bin_theta_;
-    const float centre = lo + 0.5f * bin_theta_;
-    const float d = std::fabs(wrap_pi(theta - centre)) - 0.5f * bin_theta_;
-    return d > 0 ? d : 0.0f;
-  };
+  // θ's offset from the centre of its column (in [−bin/2, bin/2] up to rounding): column gaps then need no wrap.
+  const float off = wrap_pi(theta - (-kPi + (static_cast<float>(cc) + 0.5f) * bin_theta_));
+  const float* P = phis_.data();
+  const float* Q = thetas_.data();
   auto row_gap = [&](int r) {
-    const float lo = phi_base + static_cast<float>(r) * bin_phi_, hi = lo + bin_phi_;
+    const float lo = -0.5f * kPi + static_cast<float>(r) * bin_phi_, hi = lo + bin_phi_;
     return phi < lo ? lo - phi : (phi > hi ? phi - hi : 0.0f);
   };
-  auto scan_bin = [&](int r, int c) {
-    const std::size_t b = static_cast<std::size_t>(r - row0_) * static_cast<std::size_t>(cols_) + static_cast<std::size_t>(c);
-    for (std::uint32_t i = start_[b]; i < start_[b + 1]; ++i) {
-      const Entry& e = entries_[i];
-      const float dp = phi - e.phi, dt = wrap_pi(theta - e.theta);
+  auto scan_bin = [&](const std::uint32_t* row_start, int c) {
+    const std::uint32_t e = row_start[c + 1];
+    for (std::uint32_t i = row_start[c]; i < e; ++i) {
+      const float dp = phi - P[i];
+      float dt = theta - Q[i];
+      if (dt > kPi) dt -= kTwoPi;
+      if (dt < -kPi) dt += kTwoPi;
       const float d = dp * dp + dt * dt;
       if (d <= best) {
         // Ties: the lowest entry index, so that the result does not depend on visiting order.
@@ -220,26 +231,16 @@ int AngularIndex::nearest(float phi, float theta, float max_sq, float& sq) const
     if (gp2 > best) return false;
     if (r < row0_) return dir > 0;  // below the rows holding points: only rows above can
     if (r >= row0_ + row_count_) return dir < 0;
+    const std::uint32_t* row_start = &start_[static_cast<std::size_t>(r - row0_) * static_cast<std::size_t>(cols_)];
+    scan_bin(row_start, cc);
     const int half = cols_ / 2;
-    for (int dc = 0; dc <= half; ++dc) {
-      bool any = false;
-      const int c1 = (cc + dc) % cols_;
-      const float g1 = col_gap(c1);
-      if (gp2 + g1 * g1 <= best) {
-        any = true;
-        scan_bin(r, c1);
-      }
-      if (dc > 0) {
-        const int c2 = ((cc - dc) % cols_ + cols_) % cols_;
-        if (c2 != c1) {
-          const float g2 = col_gap(c2);
-          if (gp2 + g2 * g2 <= best) {
-            any = true;
-            scan_bin(r, c2);
-          }
-        }
-      }
-      if (!any) break;  // column gaps only grow from here on
+    for (int dc = 1; dc <= half; ++dc) {
+      const float base = (static_cast<float>(dc) - 0.5f) * bin_theta_;
+      const float g1 = std::max(0.0f, base - off), g2 = std::max(0.0f, base + off);
+      const bool a1 = gp2 + g1 * g1 <= best, a2 = gp2 + g2 * g2 <= best;
+      if (!a1 && !a2) break;  // column gaps only grow from here on
+      if (a1) scan_bin(row_start, cc + dc >= cols_ ? cc + dc - cols_ : cc + dc);
+      if (a2 && 2 * dc != cols_) scan_bin(row_start, cc - dc < 0 ? cc - dc + cols_ : cc - dc);
     }
     return true;
   };
@@ -330,14 +331,31 @@ DynamicFilterStats DynamicPointFilter::apply(LocalMap& map, const Eigen::Matrix3
   const float range = static_cast<float>(range_);
   const float threshold = static_cast<float>(o_.threshold);
 
+  // The blocks within the sensor range.
+  std::vector<Block*> blocks;
   map.for_each_cell([&](Cell& cell) {
     if (map.cell_box(cell.key).exteriorDistance(td) >= range_) return;
-    bool cell_changed = false;
     for (const std::uint32_t bi : cell.occupied) {
-      Block& b = *cell.blocks[bi];
-      if (b.indexed == 0 || b.box.exteriorDistance(t) >= range) continue;
-      ++st.blocks_in_range;
-      // Culling on the block's bounding sphere in the sensor frame.
+      Block* b = cell.blocks[bi].get();
+      if (b->indexed > 0 && b->box.exteriorDistance(t) < range) blocks.push_back(b);
+    }
+  });
+  st.blocks_in_range = static_cast<std::int64_t>(blocks.size());
+
+  struct Result {
+    bool culled = false, changed = false;
+    std::int64_t in_range = 0, updated = 0, surface = 0, occluded = 0, searched = 0;
+    std::vector<Eigen::Vector3f> removed;
+  };
+  std::vector<Result> results(blocks.size());
+  // Blocks in parallel: each writes the probabilities and flags of its own points only.
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, blocks.size(), 8), [&](const tbb::blocked_range<std::size_t>& rg) {
+    for (std::size_t k = rg.begin(); k != rg.end(); ++k) {
+      Block& b = *blocks[k];
+      Result& res = results[k];
+      // Culling on the block's bounding sphere in the sensor frame: no beam within 2β_h of it, or every such
+      // beam stops in front of it (a surface point is compared through its tangent-plane crossing, up to
+      // 2·max(ρ, r_k) nearer).
       const Eigen::Vector3f c = Rt * (b.box.center() - t);
       const float rb = 0.5f * b.box.diagonal().norm() + 1e-3f;
       const float dc = c.norm();
@@ -352,46 +370,59 @@ DynamicFilterStats DynamicPointFilter::apply(LocalMap& map, const Eigen::Matrix3
           th1 = ac.y() + az;
         }
         const float reach = index_.max_reach(ac.x() - ang - two_beta, ac.x() + ang + two_beta, th0, th1);
-        // A surface point is compared through its tangent-plane crossing, up to 2·max(ρ, r_k) nearer.
         const float slack = o_.surface_aware ? 2.0f * std::max(rho_, b.max_knn_radius) : 0.0f;
         if (reach < 0 || reach < dc - rb - slack) {
-          ++st.blocks_culled;
+          res.culled = true;
           continue;
         }
       }
-      bool block_removed = false, block_changed = false;
       for (std::uint32_t i = 0; i < b.indexed; ++i) {
         MapPoint& mp = b.points[i];
         const Eigen::Vector3f m = Rt * (mp.position - t);
         const float d2 = m.squaredNorm();
         if (d2 >= range * range) continue;
-        ++st.points_in_range;
+        ++res.in_range;
         const Eigen::Vector2f a = spherical_angles(m);
-        // No beam near, or every beam near stops in front of it: no update (one lookup, exact; a surface point
-        // is compared through its tangent-plane crossing, at most 2·max(ρ, r_k) nearer).
-        const float slack = o_.surface_aware && mp.normal_valid && !mp.isolated ? 2.0f * std::max(rho_, mp.knn_radius) : 0.0f;
-        if (index_.reach_near(a.x(), a.y()) < std::sqrt(d2) - slack) continue;
+        // No beam near, or every beam near stops in front of it: no update (one lookup, exact).
+        const bool surface = o_.surface_aware && mp.normal_valid && !mp.isolated;
+        const float slack = surface ? 2.0f * std::max(rho_, mp.knn_radius) : 0.0f;
+        if (index_.reach_near(a.x(), a.y()) < std::sqrt(d2) - slack) {
+          ++res.occluded;
+          continue;
+        }
+        ++res.searched;
         float sq = 0;
         const int j = index_.nearest(a.x(), a.y(), max_sq, sq);
         if (j < 0) continue;
         const auto p = update_point(mp, m, Rt, index_.entry(j).point, sq);
         if (!p) continue;
-        ++st.points_updated;
-        st.surface_updates += o_.surface_aware && mp.normal_valid && !mp.isolated;
-        block_changed = true;
+        ++res.updated;
+        res.surface += surface;
+        res.changed = true;
         mp.probability_dynamic = *p;
         if (*p > threshold) {
           mp.flags |= MapPoint::kRemoved;
-          removed.push_back(mp.position);
-          ++st.points_removed;
-          block_removed = true;
+          res.removed.push_back(mp.position);
         }
       }
-      if (block_removed) map.mark_modified(b);
-      cell_changed |= block_changed;
     }
-    if (cell_changed) ++cell.version;
   });
+  for (std::size_t k = 0; k < blocks.size(); ++k) {
+    Result& res = results[k];
+    st.blocks_culled += res.culled;
+    st.points_in_range += res.in_range;
+    st.points_occluded += res.occluded;
+    st.points_searched += res.searched;
+    st.points_updated += res.updated;
+    st.surface_updates += res.surface;
+    st.points_removed += static_cast<std::int64_t>(res.removed.size());
+    if (!res.removed.empty()) {
+      map.mark_modified(*blocks[k]);  // bumps the cell's version too
+      removed.insert(removed.end(), res.removed.begin(), res.removed.end());
+    } else if (res.changed) {
+      ++blocks[k]->cell->version;
+    }
+  }
   return st;
 }
 

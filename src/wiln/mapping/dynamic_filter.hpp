@@ -103,10 +103,11 @@ class AngularIndex {
  private:
   int row_of(float phi) const;
   int col_of(float theta) const;
-  float bin_phi_ = 0, bin_theta_ = 0;
+  float bin_phi_ = 0, bin_theta_ = 0, inv_bin_phi_ = 0, inv_bin_theta_ = 0;
   int rows_ = 0, cols_ = 0;       // full sphere
   int row0_ = 0, row_count_ = 0;  // rows holding points
   std::vector<Entry> entries_;    // sorted by bin
+  std::vector<float> phis_, thetas_;  // the same, as arrays (the nearest search reads only these)
   std::vector<std::uint32_t> start_;  // per bin of rows [row0, row0 + row_count): first entry, plus the end
   struct Level {
     int rows = 0, cols = 0;
@@ -121,6 +122,8 @@ class AngularIndex {
 struct DynamicFilterStats {
   std::int64_t blocks_in_range = 0, blocks_culled = 0;
   std::int64_t points_in_range = 0;  // map points within the sensor range in non-culled blocks
+  std::int64_t points_occluded = 0;  // of those, rejected by the one-lookup reach test
+  std::int64_t points_searched = 0;  // nearest-beam searches
   std::int64_t points_updated = 0;   // probability changed (a beam within 2β_h and within reach)
   std::int64_t surface_updates = 0;  // of those, through the surface-aware comparison
   std::int64_t points_removed = 0;

@@ -1,6 +1,7 @@
 #include "wiln/mapping/local_map.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <sstream>
@@ -98,7 +99,10 @@ Eigen::AlignedBox3f Cell::box() const {
 
 // ---- LocalMap ----------------------------------------------------------------------------------------------
 
-LocalMap::LocalMap(const GridGeometry& geometry) : g_(geometry) {}
+LocalMap::LocalMap(const GridGeometry& geometry) : g_(geometry) {
+  static std::atomic<std::uint64_t> next_id{1};
+  id_ = next_id++;
+}
 
 std::vector<CellKey> LocalMap::cell_keys() const {
   std::vector<CellKey> keys;
@@ -108,12 +112,18 @@ std::vector<CellKey> LocalMap::cell_keys() const {
   return keys;
 }
 
-void LocalMap::invalidate_cache() const {
-  for (auto& s : cache_) s.valid = false;
-}
+void LocalMap::invalidate_cache() const { ++const_cast<LocalMap*>(this)->generation_; }
 
 Cell* LocalMap::lookup_cell(const CellKey& key) const {
-  CellSlot& slot = cache_[CellKeyHash{}(key) & (cache_.size() - 1)];
+  thread_local CellCache cache;
+  // id_ and generation_ together identify this map's current cell set.
+  const std::uint64_t tag = id_ * 0x100000000ULL + generation_;
+  if (cache.owner != this || cache.generation != tag) {
+    cache.owner = this;
+    cache.generation = tag;
+    for (auto& s : cache.slots) s.valid = false;
+  }
+  CellSlot& slot = cache.slots[CellKeyHash{}(key) & (cache.slots.size() - 1)];
   if (slot.valid && slot.key == key) return slot.cell;
   const auto it = cells_.find(key);
   if (it == cells_.end()) return nullptr;
@@ -255,13 +265,13 @@ void LocalMap::knn(const Eigen::Vector3f& p, int k, float max_distance, float st
           const Eigen::Vector3i base = b->index * n;
           const Eigen::Vector3i lo = (vmin - base).cwiseMax(0), hi = (vmax - base).cwiseMin(n - 1);
           for (int x = lo.x(); x <= hi.x(); ++x)
-            for (int y = lo.y(); y <= hi.y(); ++y)
-              for (int z = lo.z(); z <= hi.z(); ++z) {
-                const auto [first, last] = b->voxel_range((x * n + y) * n + z);
+            for (int y = lo.y(); y <= hi.y(); ++y) {
+                const int v0 = (x * n + y) * n;
+                const auto [first, last] = b->run_range(v0 + lo.z(), v0 + hi.z());
                 for (std::uint32_t i = first; i < last; ++i) {
                   const MapPoint& q = b->points[i];
                   const float d2 = (q.position - p).squaredNorm();
-                  if (d2 > max2 || (q.flags & MapPoint::kRemoved)) continue;
+                  if (d2 > max2) continue;  // (after commit() no indexed point is kRemoved)
                   if (out.count == k && d2 >= out.sq_distance[static_cast<std::size_t>(k - 1)]) continue;
                   int j = out.count < k ? out.count : k - 1;
                   while (j > 0 && out.sq_distance[static_cast<std::size_t>(j - 1)] > d2) {

@@ -105,6 +105,19 @@ struct Block {
         word_rank[static_cast<std::size_t>(v >> 6)] + popcount64(word & (bit - 1));
     return {voxel_start[r], voxel_start[r + 1]};
   }
+  // Point range [first, last) covering the occupied voxels among v0 … v1 (consecutive local indices: a run of z
+  // for fixed x, y), found by scanning the occupancy bits: empty voxels cost nothing. Points of those voxels
+  // are contiguous (sorted by voxel).
+  std::pair<std::uint32_t, std::uint32_t> run_range(int v0, int v1) const {
+    // Rank of the first occupied voxel ≥ v0, and of the first > v1.
+    auto rank_before = [&](int v) {  // occupied voxels with index < v
+      const std::size_t w = static_cast<std::size_t>(v >> 6);
+      if (w >= occupancy.size()) return static_cast<std::uint32_t>(voxel_start.size() - 1);
+      const std::uint64_t bits = occupancy[w] & ((std::uint64_t{1} << (v & 63)) - 1);
+      return word_rank[w] + popcount64(bits);
+    };
+    return {voxel_start[rank_before(v0)], voxel_start[rank_before(v1 + 1)]};
+  }
   // Sorts by voxel, drops kRemoved points, rebuilds the index, the box and max_knn_radius.
   void rebuild(int voxels_per_block);
 };
@@ -215,13 +228,21 @@ class LocalMap {
     Cell* cell = nullptr;
     bool valid = false;
   };
+  // The lookup cache is per thread (queries run in parallel during the normal and dynamic-filter passes) and
+  // tagged with the map and its generation (bumped when cells leave).
+  struct CellCache {
+    const LocalMap* owner = nullptr;
+    std::uint64_t generation = 0;
+    std::array<CellSlot, 16> slots{};
+  };
   Cell* lookup_cell(const CellKey& key) const;  // with a small direct-mapped cache
   Block& block_for(Cell& cell, const Eigen::Vector3i& block_index);
   void invalidate_cache() const;
 
   GridGeometry g_;
   std::unordered_map<CellKey, std::unique_ptr<Cell>, CellKeyHash> cells_;
-  mutable std::array<CellSlot, 16> cache_{};
+  std::uint64_t generation_ = 0;
+  std::uint64_t id_ = 0;  // unique per LocalMap instance (a new map at a freed address is not confused)
   std::int64_t points_ = 0;
   std::vector<Block*> modified_;
 };
@@ -247,11 +268,11 @@ void LocalMap::for_each_in_box(const Eigen::Vector3f& lo_p, const Eigen::Vector3
         const Eigen::Vector3i base = b->index * n;
         const Eigen::Vector3i lo = (vmin - base).cwiseMax(0), hi = (vmax - base).cwiseMin(n - 1);
         for (int x = lo.x(); x <= hi.x(); ++x)
-          for (int y = lo.y(); y <= hi.y(); ++y)
-            for (int z = lo.z(); z <= hi.z(); ++z) {
-              const auto [first, last] = b->voxel_range((x * n + y) * n + z);
-              for (std::uint32_t i = first; i < last; ++i) f(b->points[i]);
-            }
+          for (int y = lo.y(); y <= hi.y(); ++y) {
+            const int v0 = (x * n + y) * n;
+            const auto [first, last] = b->run_range(v0 + lo.z(), v0 + hi.z());
+            for (std::uint32_t i = first; i < last; ++i) f(b->points[i]);
+          }
       }
 }
 

@@ -3,6 +3,10 @@
 #include <algorithm>
 #include <cmath>
 
+#include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+
 #include "wiln/registration/surface_normals.hpp"
 
 namespace wiln::mapping {
@@ -29,9 +33,9 @@ std::int64_t mark_changed_neighbourhoods(LocalMap& map, std::span<const Eigen::V
           const Eigen::Vector3i hi = (map.voxel_of(x + Eigen::Vector3f::Constant(r)) - b->index * n).cwiseMin(n - 1);
           bool hit = false;
           for (int vx = lo.x(); vx <= hi.x(); ++vx)
-            for (int vy = lo.y(); vy <= hi.y(); ++vy)
-              for (int vz = lo.z(); vz <= hi.z(); ++vz) {
-                const auto [first, last] = b->voxel_range((vx * n + vy) * n + vz);
+            for (int vy = lo.y(); vy <= hi.y(); ++vy) {
+                const int v0 = (vx * n + vy) * n;
+                const auto [first, last] = b->run_range(v0 + lo.z(), v0 + hi.z());
                 for (std::uint32_t i = first; i < last; ++i) {
                   MapPoint& m = b->points[i];
                   if (m.flags & (MapPoint::kNew | MapPoint::kDirty)) continue;
@@ -78,7 +82,6 @@ void set_normal(MapPoint& m, const Neighbours& nb, int k, float max_d, float iso
 
 NormalStats update_normals(LocalMap& map, std::span<Block* const> pending, const NormalOptions& options,
                            float typical_spacing) {
-  NormalStats st;
   const int k = options.knn;
   const float max_d = static_cast<float>(options.max_distance);
   // Expected k-th neighbour distance on a surface sampled every ρ: √(k/π)·ρ.
@@ -87,86 +90,114 @@ NormalStats update_normals(LocalMap& map, std::span<Block* const> pending, const
   const GridGeometry& g = map.geometry();
   const int n = g.voxels_per_block;
   const float s = static_cast<float>(g.voxel_size);
-  Neighbours nb;
-  nb.sq_distance.resize(static_cast<std::size_t>(k));
-  nb.point.resize(static_cast<std::size_t>(k));
-  // One buffer per neighbourhood size: plane_normal takes a Matrix3Xf, and resizing one would reallocate.
-  std::vector<Eigen::Matrix3Xf> buffers(static_cast<std::size_t>(k) + 1);
-  for (int c = 0; c <= k; ++c) buffers[static_cast<std::size_t>(c)].resize(3, c);
-  std::vector<const MapPoint*> cand;
-  std::vector<float> cx, cy, cz;
+  const float batch_radius = 2.0f * s;  // neighbourhoods gathered per voxel up to this radius
   auto flagged = [](const MapPoint& m) { return (m.flags & (MapPoint::kNew | MapPoint::kDirty)) != 0; };
   auto guess = [&](const MapPoint& m) {
     return (m.flags & MapPoint::kDirty) && m.knn_radius > 0 ? m.knn_radius * 1.05f + 1e-4f : first_guess;
   };
 
-  for (Block* b : pending) {
-    // The flagged points of one voxel share one candidate gathering: every point within R of any point of the
-    // voxel lies in the voxel's box grown by R.
-    std::uint32_t i = 0;
-    while (i < b->indexed) {
-      const std::uint16_t v = b->points[i].voxel;
-      std::uint32_t j = i;
-      float R = 0;
-      bool any = false;
-      for (; j < b->indexed && b->points[j].voxel == v; ++j)
-        if (flagged(b->points[j])) {
-          any = true;
-          R = std::max(R, guess(b->points[j]));
-        }
-      if (!any) {
-        i = j;
-        continue;
-      }
-      R = std::min(R, max_d);
-      const int lx = v / (n * n), ly = (v / n) % n, lz = v % n;
-      const Eigen::Vector3f lo = ((b->index * n + Eigen::Vector3i(lx, ly, lz)).cast<float>() * s).array() - R;
-      const Eigen::Vector3f hi = lo + Eigen::Vector3f::Constant(s + 2 * R);
-      cand.clear();
-      cx.clear();
-      cy.clear();
-      cz.clear();
-      map.for_each_in_box(lo, hi, [&](const MapPoint& q) {
-        cand.push_back(&q);
-        cx.push_back(q.position.x());
-        cy.push_back(q.position.y());
-        cz.push_back(q.position.z());
-      });
-      const std::size_t C = cand.size();
-      for (std::uint32_t t = i; t < j; ++t) {
-        MapPoint& m = b->points[t];
-        if (!flagged(m)) continue;
-        const float px = m.position.x(), py = m.position.y(), pz = m.position.z();
-        const float max2 = max_d * max_d;
-        nb.count = 0;
-        float worst = max2;
-        for (std::size_t c = 0; c < C; ++c) {
-          const float dx = cx[c] - px, dy = cy[c] - py, dz = cz[c] - pz;
-          const float d2 = dx * dx + dy * dy + dz * dz;
-          if (d2 > worst || (nb.count == k && d2 >= worst)) continue;
-          int q = nb.count < k ? nb.count : k - 1;
-          while (q > 0 && nb.sq_distance[static_cast<std::size_t>(q - 1)] > d2) {
-            nb.sq_distance[static_cast<std::size_t>(q)] = nb.sq_distance[static_cast<std::size_t>(q - 1)];
-            nb.point[static_cast<std::size_t>(q)] = nb.point[static_cast<std::size_t>(q - 1)];
-            --q;
+  struct Scratch {
+    Neighbours nb;
+    std::vector<Eigen::Matrix3Xf> buffers;  // one per neighbourhood size: plane_normal takes a Matrix3Xf
+    std::vector<const MapPoint*> cand;
+    std::vector<float> cx, cy, cz;
+    NormalStats st;
+  };
+  tbb::enumerable_thread_specific<Scratch> scratch([&] {
+    Scratch sc;
+    sc.nb.sq_distance.resize(static_cast<std::size_t>(k));
+    sc.nb.point.resize(static_cast<std::size_t>(k));
+    sc.buffers.resize(static_cast<std::size_t>(k) + 1);
+    for (int c = 0; c <= k; ++c) sc.buffers[static_cast<std::size_t>(c)].resize(3, c);
+    return sc;
+  });
+
+  // Blocks in parallel: a normal reads neighbour positions only and writes its own point.
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, pending.size(), 4), [&](const tbb::blocked_range<std::size_t>& r) {
+    Scratch& sc = scratch.local();
+    Neighbours& nb = sc.nb;
+    for (std::size_t bi = r.begin(); bi != r.end(); ++bi) {
+      Block* b = pending[bi];
+      // The flagged points of one voxel share one candidate gathering: every point within R of any point of
+      // the voxel lies in the voxel's box grown by R.
+      std::uint32_t i = 0;
+      while (i < b->indexed) {
+        const std::uint16_t v = b->points[i].voxel;
+        std::uint32_t j = i;
+        float R = 0;
+        bool any = false;
+        for (; j < b->indexed && b->points[j].voxel == v; ++j)
+          if (flagged(b->points[j])) {
+            any = true;
+            const float gj = guess(b->points[j]);
+            if (gj <= batch_radius) R = std::max(R, gj);
           }
-          nb.sq_distance[static_cast<std::size_t>(q)] = d2;
-          nb.point[static_cast<std::size_t>(q)] = cand[c];
-          if (nb.count < k) ++nb.count;
-          if (nb.count == k) worst = nb.sq_distance[static_cast<std::size_t>(k - 1)];
+        if (!any) {
+          i = j;
+          continue;
         }
-        // Exact when the k-th neighbour is within R (everything within R was gathered), or when R covers
-        // max_distance; otherwise search this point on its own.
-        const bool exact = (nb.count == k && nb.sq_distance[static_cast<std::size_t>(k - 1)] <= R * R) || R >= max_d;
-        if (!exact) map.knn(m.position, k, max_d, R, nb);
-        set_normal(m, nb, k, max_d, isolation2, options.min_planarity_ratio, buffers, st);
+        // Points of sparse neighbourhoods (a larger radius) are searched on their own: one of them must not
+        // make every point of the voxel scan a metre-wide box.
+        R = std::min(std::max(R, first_guess), std::min(batch_radius, max_d));
+        const int lx = v / (n * n), ly = (v / n) % n, lz = v % n;
+        const Eigen::Vector3f lo = ((b->index * n + Eigen::Vector3i(lx, ly, lz)).cast<float>() * s).array() - R;
+        const Eigen::Vector3f hi = lo + Eigen::Vector3f::Constant(s + 2 * R);
+        sc.cand.clear();
+        sc.cx.clear();
+        sc.cy.clear();
+        sc.cz.clear();
+        map.for_each_in_box(lo, hi, [&](const MapPoint& q) {
+          sc.cand.push_back(&q);
+          sc.cx.push_back(q.position.x());
+          sc.cy.push_back(q.position.y());
+          sc.cz.push_back(q.position.z());
+        });
+        const std::size_t C = sc.cand.size();
+        for (std::uint32_t t = i; t < j; ++t) {
+          MapPoint& m = b->points[t];
+          if (!flagged(m)) continue;
+          if (guess(m) > R) {
+            map.knn(m.position, k, max_d, guess(m), nb);
+            set_normal(m, nb, k, max_d, isolation2, options.min_planarity_ratio, sc.buffers, sc.st);
+            continue;
+          }
+          const float px = m.position.x(), py = m.position.y(), pz = m.position.z();
+          nb.count = 0;
+          float worst = max_d * max_d;
+          for (std::size_t c = 0; c < C; ++c) {
+            const float dx = sc.cx[c] - px, dy = sc.cy[c] - py, dz = sc.cz[c] - pz;
+            const float d2 = dx * dx + dy * dy + dz * dz;
+            if (d2 > worst || (nb.count == k && d2 >= worst)) continue;
+            int q = nb.count < k ? nb.count : k - 1;
+            while (q > 0 && nb.sq_distance[static_cast<std::size_t>(q - 1)] > d2) {
+              nb.sq_distance[static_cast<std::size_t>(q)] = nb.sq_distance[static_cast<std::size_t>(q - 1)];
+              nb.point[static_cast<std::size_t>(q)] = nb.point[static_cast<std::size_t>(q - 1)];
+              --q;
+            }
+            nb.sq_distance[static_cast<std::size_t>(q)] = d2;
+            nb.point[static_cast<std::size_t>(q)] = sc.cand[c];
+            if (nb.count < k) ++nb.count;
+            if (nb.count == k) worst = nb.sq_distance[static_cast<std::size_t>(k - 1)];
+          }
+          // Exact when the k-th neighbour is within R (everything within R was gathered), or when R covers
+          // max_distance; otherwise search this point on its own.
+          const bool exact =
+              (nb.count == k && nb.sq_distance[static_cast<std::size_t>(k - 1)] <= R * R) || R >= max_d;
+          if (!exact) map.knn(m.position, k, max_d, R, nb);
+          set_normal(m, nb, k, max_d, isolation2, options.min_planarity_ratio, sc.buffers, sc.st);
+        }
+        i = j;
       }
-      i = j;
+      b->normals_pending = false;
+      float mx = 0;
+      for (std::uint32_t t = 0; t < b->indexed; ++t) mx = std::max(mx, b->points[t].knn_radius);
+      b->max_knn_radius = mx;
     }
-    b->normals_pending = false;
-    float mx = 0;
-    for (std::uint32_t t = 0; t < b->indexed; ++t) mx = std::max(mx, b->points[t].knn_radius);
-    b->max_knn_radius = mx;
+  });
+  NormalStats st;
+  for (const Scratch& sc : scratch) {
+    st.computed += sc.st.computed;
+    st.degenerate += sc.st.degenerate;
   }
   return st;
 }
