@@ -79,5 +79,6 @@ sim:
     min_speed: 0.5
     steering_noise: 0.03     # rad/s
     max_omega: 1.0           # rad/s (§4.2)
+    start_delay: 2.0         # s at rest before driving off (the IMU initialises standing still)
   physics_dt: 0.01           # s (must divide the IMU period)
   real_time: false           # pace to the wall clock

@@ -59,8 +59,11 @@ register:                          # `wiln register` only: a pair without the 10
 # T_robot_sensor as "x y z roll pitch yaw" (m, rad; R = Rz(yaw)·Ry(pitch)·Rx(roll)), p_robot = T · p_sensor.
 prior:
   madgwick:
-    gain: 0.1                # β of Madgwick et al. 2011 (eq. 44); imu_filter_madgwick's default. Larger:
-                             # faster roll/pitch convergence (30° in ≈2.5 s at 0.1), more accelerometer noise.
+    gain: 0.02               # β of Madgwick et al. 2011 (eq. 44). imu_filter_madgwick's default is 0.1: faster
+                             # roll/pitch convergence (30° in ≈2.5 s), but a tracked robot's vibration passes
+                             # through. In the simulated forest (BorealTC-calibrated vibration) the tilt error is
+                             # 0.42° median / 1.09° p95 at 0.02 against 1.05° / 1.95° at 0.1, and 4-DOF
+                             # registration (roll, pitch from this prior) builds that tilt into the map.
     gravity: 9.80665         # m/s², the norm a resting accelerometer reads
     accel_rejection: 0.25    # skip the gravity correction when | ‖a‖/g − 1 | > this (impacts, braking)
     max_dt: 0.05             # s; a longer step between IMU samples is a gap: counted, warned, integrated
@@ -70,6 +73,8 @@ prior:
     stationary_accel: 0.2    # m/s²; ... and the standard deviation of ‖a‖ is below this
     compensate_centripetal: true  # subtract ω × (v_wheels + ω × r_imu) from the accelerometer first: turning
                              # at 1 rad/s and 1 m/s otherwise reads as a 5.8° roll
+    compensate_linear_acceleration: true  # and the wheels' dv/dt: accelerating at 0.5 m/s² reads as a 2.9° pitch,
+                             # which 4-DOF registration would build into the map
   odometry:
     track_width: 1.0         # m, effective skid-steer track B: ω = (v_right − v_left) / B (slip makes it
                              # larger than the geometric one; diagnostic only, yaw comes from the IMU)

@@ -72,29 +72,35 @@ TEST(Madgwick, NoisySensorsKeepTiltWithinBoundWhileRotating) {
   EXPECT_LT(worst_tilt, 1.25 * kDeg);
 }
 
-TEST(Madgwick, RollPitchConvergeFromThirtyDegreesWithinThreeSeconds) {
-  // Truth: level and still. Start 30° wrong in roll, in pitch, and in both. With β = 0.1 the normalised
-  // gradient step turns the estimate at ≈ 2β = 0.2 rad/s, so 29° takes ≈ 2.5 s; we require < 1° by 3.0 s.
+TEST(Madgwick, RollPitchConvergeFromThirtyDegreesAtTwoBetaRadiansPerSecond) {
+  // Truth: level and still. Start 30° wrong in roll, in pitch, and in both. The normalised gradient step turns
+  // the estimate at ≈ 2β rad/s, so 29° takes ≈ 0.506 / (2β) s: 2.5 s at imu_filter_madgwick's β = 0.1,
+  // 12.7 s at wiln's default 0.02. We require < 1° within 1.2× that time, and not much faster.
   const std::vector<Eigen::Vector2d> starts = {{30, 0}, {0, 30}, {-30, 0}, {21.2, -21.2}};
-  for (const auto& rp : starts) {
-    MadgwickFilter f;
-    f.initialize(Eigen::Quaterniond(from_xyz_rpy(0, 0, 0, rp.x() * kDeg, rp.y() * kDeg, 0).linear()), 0.0);
-    double converged = -1;
-    for (int k = 1; k <= 1000; ++k) {
-      ImuSample s;
-      s.t = k * 0.01;
-      s.accel = {0, 0, 9.80665};
-      f.update(s);
-      const Eigen::Vector3d rpy = rpy_of(f.orientation().toRotationMatrix());
-      const double err = std::hypot(rpy.x(), rpy.y());
-      if (err < 1 * kDeg && converged < 0) converged = s.t;
-      if (err >= 1 * kDeg) converged = -1;  // must stay converged
+  for (const double gain : {0.1, MadgwickOptions{}.gain}) {
+    const double expected = 0.506 / (2 * gain);
+    for (const auto& rp : starts) {
+      MadgwickOptions o;
+      o.gain = gain;
+      MadgwickFilter f(o);
+      f.initialize(Eigen::Quaterniond(from_xyz_rpy(0, 0, 0, rp.x() * kDeg, rp.y() * kDeg, 0).linear()), 0.0);
+      double converged = -1;
+      for (int k = 1; k <= static_cast<int>(200 * expected); ++k) {
+        ImuSample s;
+        s.t = k * 0.01;
+        s.accel = {0, 0, 9.80665};
+        f.update(s);
+        const Eigen::Vector3d rpy = rpy_of(f.orientation().toRotationMatrix());
+        const double err = std::hypot(rpy.x(), rpy.y());
+        if (err < 1 * kDeg && converged < 0) converged = s.t;
+        if (err >= 1 * kDeg) converged = -1;  // must stay converged
+      }
+      std::cout << "[ measured ] convergence from roll " << rp.x() << " pitch " << rp.y() << " deg: " << converged
+                << " s to < 1 deg (beta " << gain << ")\n";
+      EXPECT_GT(converged, 0.0);
+      EXPECT_LT(converged, 1.2 * expected);
+      EXPECT_GT(converged, 0.6 * expected);  // a much faster convergence would mean β is not what it says
     }
-    std::cout << "[ measured ] convergence from roll " << rp.x() << " pitch " << rp.y() << " deg: " << converged
-              << " s to < 1 deg (beta 0.1)\n";
-    EXPECT_GT(converged, 0.0);
-    EXPECT_LT(converged, 3.0);
-    EXPECT_GT(converged, 1.5);  // a much faster convergence would mean β is not what the config says
   }
 }
 
@@ -143,6 +149,7 @@ TEST(Madgwick, AccelerationFarFromOneGSkipsTheCorrection) {
   // skipped (rejection disabled): the normalised gradient pulls ≈ 2β·0.2 s ≈ 2.3° toward the wrong "down".
   for (bool reject : {true, false}) {
     MadgwickOptions o;
+    o.gain = 0.1;  // the 2.3° below is at imu_filter_madgwick's β
     o.accel_rejection = reject ? 0.25 : 100.0;
     MadgwickFilter f(o);
     f.initialize(Eigen::Quaterniond::Identity(), 0.0);

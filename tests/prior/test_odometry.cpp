@@ -135,3 +135,50 @@ TEST(Odometry, MountedImuWithLeverArmAndCentripetalCompensation) {
   std::cout << "[ measured ] same without centripetal compensation: " << u.rotation / kDeg << " deg\n";
   EXPECT_GT(u.rotation, 3 * kDeg);
 }
+
+TEST(Odometry, LinearAccelerationCompensationKeepsPitchLevel) {
+  // Flat ground, at rest for 1 s (the initialisation window), then 0.5 m/s² for 3 s up to 1.5 m/s, then
+  // cruising; IMU at 100 Hz reads the specific force (a, 0, g); wheels at the Warthog's 4 Hz.
+  const double g = 9.80665;
+  auto accel_at = [](double t) { return t >= 1.0 && t < 4.0 ? 0.5 : 0.0; };
+  auto speed_at = [](double t) { return t < 1.0 ? 0.0 : (t < 4.0 ? 0.5 * (t - 1.0) : 1.5); };
+  std::vector<ImuSample> imu;
+  for (int k = 0; k <= 800; ++k) {
+    const double t = k * 0.01;
+    imu.push_back({t, Eigen::Vector3d::Zero(), Eigen::Vector3d(accel_at(t), 0, g)});
+  }
+  WheelData wheels;
+  for (int k = 0; k <= 32; ++k) wheels.wheels.push_back({k * 0.25, speed_at(k * 0.25), speed_at(k * 0.25)});
+  struct Tilt {
+    double mean = 0;    // over the acceleration and the wheel interval after it, t ∈ [1, 4.25]
+    double steady = 0;  // largest once dv/dt is known, t ∈ [1.5, 4] (after the onset's wheel interval)
+  };
+  auto tilt = [&](bool compensate) {
+    IntegratorOptions o;
+    o.compensate_linear_acceleration = compensate;
+    Warnings quiet([](const std::string&) {});
+    const PriorIntegrator integ = run_prior(imu, wheels, o, &quiet);
+    Tilt r;
+    int n = 0;
+    for (const auto& p : integ.trajectory().poses()) {
+      const Eigen::Vector3d z = p.isometry().rotation().col(2);  // the robot's up axis in the world
+      const double e = std::acos(std::clamp(z.z(), -1.0, 1.0));
+      if (p.t >= 1.0 && p.t <= 4.25) {
+        r.mean += e;
+        ++n;
+      }
+      if (p.t >= 1.5 && p.t <= 4.0) r.steady = std::max(r.steady, e);
+    }
+    r.mean /= n;
+    return r;
+  };
+  const Tilt with = tilt(true), without = tilt(false);
+  std::cout << "[ measured ] 0.5 m/s² for 3 s: mean tilt error " << with.mean / kDeg << " deg compensated, "
+            << without.mean / kDeg << " deg without; after the onset " << with.steady / kDeg << " vs "
+            << without.steady / kDeg << " deg\n";
+  // Without it the filter settles at atan(0.5 / g) = 2.9° while accelerating. With it, only the wheel interval
+  // after the acceleration starts and stops (dv/dt is a backward difference of 4 Hz speeds) disturbs it.
+  EXPECT_GT(without.steady, 2.5 * kDeg);
+  EXPECT_LT(with.steady, 0.2 * kDeg);
+  EXPECT_LT(with.mean, without.mean / 3);
+}

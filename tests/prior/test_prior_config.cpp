@@ -23,6 +23,7 @@ TEST(PriorConfig, ShippedFileEqualsTheBuiltInDefaults) {
   EXPECT_EQ(a.madgwick.stationary_gyro, b.madgwick.stationary_gyro);
   EXPECT_EQ(a.madgwick.stationary_accel, b.madgwick.stationary_accel);
   EXPECT_EQ(a.compensate_centripetal, b.compensate_centripetal);
+  EXPECT_EQ(a.compensate_linear_acceleration, b.compensate_linear_acceleration);
   EXPECT_EQ(a.odometry.track_width, b.odometry.track_width);
   EXPECT_EQ(a.odometry.scale, b.odometry.scale);
   EXPECT_EQ(a.wheel_timeout, b.wheel_timeout);

@@ -129,9 +129,16 @@ TEST(PriorRealData, MovingStartsAreDetectedAndNoBiasIsTakenFromThem) {
 
 TEST(PriorRealData, WholeRunsTiltAgreesWithGravityAndNothingIsLost) {
   WILN_REQUIRE_DATA("borealtc");
+  // These runs start moving, so no gyro bias is estimated (test above) and the steady tilt error is about
+  // bias / β: with wiln's default β = 0.02 (chosen for robots that start at rest, config/wiln.yaml) up to
+  // 1.6° here, so they use imu_filter_madgwick's 0.1, as docs/prior.md advises for moving starts. (The
+  // reference, a 2 s mean of the specific force, shares the filter's linear-acceleration bias: it checks
+  // agreement, it cannot rank gains; the simulator's ground truth does.)
+  IntegratorOptions moving_start;
+  moving_start.madgwick.gain = 0.1;
   for (const auto& r : borealtc_runs(data_path_)) {
     Warnings quiet([](const std::string&) {});
-    const PriorIntegrator integ = run_prior(r.imu, r.wheels, {}, &quiet);
+    const PriorIntegrator integ = run_prior(r.imu, r.wheels, moving_start, &quiet);
     const auto& traj = integ.trajectory();
     ASSERT_EQ(traj.size(), r.imu.size()) << r.file;  // one pose per IMU sample, none rejected
     for (const auto& p : traj.poses()) ASSERT_TRUE(p.p.allFinite() && p.q.coeffs().allFinite()) << r.file;

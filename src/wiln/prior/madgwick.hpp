@@ -26,7 +26,9 @@
 namespace wiln::prior {
 
 struct MadgwickOptions {
-  double gain = 0.1;               // β, rad/s-ish (quaternion-rate units); imu_filter_madgwick's default
+  // β, rad/s-ish (quaternion-rate units). imu_filter_madgwick's default is 0.1; on a vibrating tracked robot
+  // 0.02 halves the tilt error (config/wiln.yaml gives the measurement).
+  double gain = 0.02;
   double gravity = 9.80665;        // m/s²
   double accel_rejection = 0.25;   // skip the correction when | ‖a‖/g − 1 | exceeds this
   double max_dt = 0.05;            // s: a larger step between samples is a gap (counted and reported)

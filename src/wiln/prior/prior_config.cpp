@@ -25,6 +25,8 @@ PriorConfig read_prior_config(config::Section s) {
     o.stationary_gyro = m.number("stationary_gyro", o.stationary_gyro, 0.0, 1.0);
     o.stationary_accel = m.number("stationary_accel", o.stationary_accel, 0.0, 10.0);
     c.integrator.compensate_centripetal = m.flag("compensate_centripetal", c.integrator.compensate_centripetal);
+    c.integrator.compensate_linear_acceleration =
+        m.flag("compensate_linear_acceleration", c.integrator.compensate_linear_acceleration);
     m.finish();
   }
   {

@@ -30,6 +30,13 @@ void PriorIntegrator::add_body_velocity(const BodyVelocity& v) {
     warnings_->warn("wheel_out_of_order", buf);
     return;
   }
+  if (velocity_ && v.t - velocity_->t <= opt_.wheel_timeout) {
+    BodyVelocity a = v;
+    a.linear = (v.linear - velocity_->linear) / (v.t - velocity_->t);
+    acceleration_ = a;
+  } else {
+    acceleration_.reset();  // after a gap the difference is not an acceleration
+  }
   velocity_ = v;
 }
 
@@ -61,13 +68,17 @@ Eigen::Vector3d PriorIntegrator::fresh_velocity(double t) const {
 }
 
 ImuSample PriorIntegrator::compensated(const ImuSample& s) const {
-  if (!opt_.compensate_centripetal) return s;
   const Eigen::Matrix3d R_ri = opt_.robot_to_imu.linear();
-  const Eigen::Vector3d w = R_ri * (s.gyro - filter_.gyro_bias());  // robot frame
-  const Eigen::Vector3d r = opt_.robot_to_imu.translation();
-  const Eigen::Vector3d a_c = w.cross(fresh_velocity(s.t) + w.cross(r));
+  Eigen::Vector3d a_robot = Eigen::Vector3d::Zero();  // the robot's own acceleration, robot frame
+  if (opt_.compensate_centripetal) {
+    const Eigen::Vector3d w = R_ri * (s.gyro - filter_.gyro_bias());  // robot frame
+    const Eigen::Vector3d r = opt_.robot_to_imu.translation();
+    a_robot += w.cross(fresh_velocity(s.t) + w.cross(r));
+  }
+  if (opt_.compensate_linear_acceleration && acceleration_ && s.t - acceleration_->t <= opt_.wheel_timeout)
+    a_robot += acceleration_->linear;
   ImuSample out = s;
-  out.accel = s.accel - R_ri.transpose() * a_c;
+  out.accel = s.accel - R_ri.transpose() * a_robot;
   return out;
 }
 

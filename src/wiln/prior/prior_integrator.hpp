@@ -30,6 +30,11 @@ struct IntegratorOptions {
   // from the specific force before the Madgwick correction: a skid-steer turning at 1 rad/s and 1 m/s
   // feels 1 m/s² sideways, which the plain filter reads as a 5.8° roll.
   bool compensate_centripetal = true;
+  // Subtract the longitudinal acceleration dv/dt of the wheel velocity as well: accelerating from rest at
+  // 0.5 m/s² reads as a 2.9° pitch otherwise, and a map built with 4-DOF registration (roll and pitch from
+  // this prior, §3.2) is tilted by exactly that much (measured in the simulator: 3.8° pitch error and 1 m of
+  // teach drift within 6 m of the start without it).
+  bool compensate_linear_acceleration = true;
 };
 
 class PriorIntegrator {
@@ -64,6 +69,7 @@ class PriorIntegrator {
   Eigen::Quaterniond q_imu_robot_;
   std::vector<ImuSample> init_window_, init_compensated_;
   std::optional<BodyVelocity> velocity_;
+  std::optional<BodyVelocity> acceleration_;  // dv/dt between the last two wheel samples (t: the newer one)
   Eigen::Vector3d position_ = Eigen::Vector3d::Zero();
   bool stationary_start_ = false;
   std::int64_t stale_steps_ = 0;

@@ -10,6 +10,8 @@ Operator::Operator(Path path, const OperatorConfig& c, std::uint64_t seed)
 
 Command Operator::command(double x, double y, double yaw, double dt) {
   if (done_ || path_.points.size() < 2) return {};
+  elapsed_ += dt;
+  if (elapsed_ <= c_.start_delay) return {};  // standing still at the start
   const Eigen::Vector2d p(x, y);
   // Progress only moves forward (a round trip passes the same place twice): search 3 m back, 10 m ahead.
   double best = 1e18, best_arc = arc_;

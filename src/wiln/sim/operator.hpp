@@ -24,7 +24,7 @@ class Operator {
   Path path_;
   OperatorConfig c_;
   Rng rng_;
-  double arc_ = 0, cross_ = 0, noise_ = 0;
+  double arc_ = 0, cross_ = 0, noise_ = 0, elapsed_ = 0;
   bool done_ = false, spinning_ = false;
 };
 

@@ -102,6 +102,7 @@ void visit(OperatorConfig& c, V& v) {
   v.num("min_speed", c.min_speed, 0.01, 10);
   v.num("steering_noise", c.steering_noise, 0, 2);
   v.num("max_omega", c.max_omega, 0.05, 10);
+  v.num("start_delay", c.start_delay, 0, 3600);
 }
 
 struct Reader {

@@ -103,6 +103,10 @@ struct OperatorConfig {
   double min_speed = 0.5;
   double steering_noise = 0.03;    // rad/s, Ornstein–Uhlenbeck 1σ
   double max_omega = 1.0;          // rad/s (§4.2, ω_m)
+  // s at rest before driving off: a person starts the recording, then drives; the IMU's attitude and gyro
+  // bias initialise while the robot stands still (a prior initialised while accelerating at 0.9 m/s² starts
+  // with a 5° pitch error).
+  double start_delay = 2.0;
 };
 
 struct SimConfig {
