@@ -33,7 +33,10 @@ registration:                      # §3.2, Fig. 3: the ICP chain
       ratio: 0.7                   # η_d: share of the closest pairs kept
   error_minimizer:
     type: point_to_plane           # eq. 2; or point_to_point (for comparison)
-    force_4dof: true               # optimize x, y, z, yaw; roll and pitch from the prior (§3.2)
+    force_4dof: false              # true: optimize x, y, z, yaw only, roll and pitch from the prior, as §3.2 does
+                                   # ("assuming that the prior roll and pitch angles are already optimal"). With
+                                   # wiln's Madgwick prior (0.4° median tilt error) that drifts 1.2 % vertically in
+                                   # the simulated forest and layers the map; 6-DOF: 0.1 % (docs/teach_repeat.md)
   transformation_checkers:
     differential:
       min_diff_rotation: 0.001     # ε_θmin (rad)

@@ -177,7 +177,7 @@ TEST(IcpReal, CarClouds14DegreesFromIdentityAndFromACloserGuess) {
   const Isometry3 truth = car_truth();
   EXPECT_NEAR(rotation_angle(truth.linear()) * 180 / M_PI, 14.54, 0.01);
 
-  // Measured (docs/registration.md): the shipped configuration (6-DOF coarse stage, then the 4-DOF chain)
+  // Measured (docs/registration.md): the shipped configuration (6-DOF coarse stage, then the chain)
   // converges to ≈1 cm / 0.19° from identity and from 5° closer. The 4-DOF chain alone cannot: 60 % of
   // this rotation is roll/pitch, which 4-DOF leaves to the prior (84 cm / 11° from identity).
   for (const Isometry3& init : {Isometry3(Isometry3::Identity()), closer_by_5deg(truth)}) {
@@ -189,8 +189,12 @@ TEST(IcpReal, CarClouds14DegreesFromIdentityAndFromACloserGuess) {
     EXPECT_LT(e.translation, 0.02);
     EXPECT_LT(e.rotation, 0.3 * M_PI / 180);
   }
+  // The chain alone, 6-DOF (the default), converges too; forced to 4-DOF it cannot.
   const auto chain_only = run(from_yaml("register: {coarse_stages: []}\n"), reading, ref, Isometry3::Identity());
-  EXPECT_GT(pose_error(chain_only.final_stage.transform, truth).rotation, 5.0 * M_PI / 180);
+  EXPECT_LT(pose_error(chain_only.final_stage.transform, truth).rotation, 0.3 * M_PI / 180);
+  const auto four = run(from_yaml("registration:\n  error_minimizer: {force_4dof: true}\nregister: {coarse_stages: []}\n"),
+                        reading, ref, Isometry3::Identity());
+  EXPECT_GT(pose_error(four.final_stage.transform, truth).rotation, 5.0 * M_PI / 180);
 }
 
 TEST(IcpReal, NorlabConsecutiveScansRegisterToNearIdentity) {

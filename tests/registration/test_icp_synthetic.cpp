@@ -189,7 +189,7 @@ TEST(IcpConfig, ReadsTable1DefaultsAndRejectsUnknownKeys) {
   EXPECT_DOUBLE_EQ(d.transformation_checkers.min_diff_rotation, 0.001);
   EXPECT_DOUBLE_EQ(d.transformation_checkers.min_diff_translation, 0.01);
   EXPECT_EQ(d.transformation_checkers.max_iterations, 40);
-  EXPECT_TRUE(d.error_minimizer.force_4dof);
+  EXPECT_FALSE(d.error_minimizer.force_4dof);  // 6-DOF by default (error_minimizer.hpp says why)
   EXPECT_EQ(d.reference.normals.knn, 15);
   ASSERT_EQ(d.reading_filters.size(), 4u);
 

@@ -20,7 +20,11 @@ enum class ErrorMinimizerType { PointToPlane, PointToPoint };
 
 struct ErrorMinimizerOptions {
   ErrorMinimizerType type = ErrorMinimizerType::PointToPlane;
-  bool force_4dof = true;  // the report optimizes x, y, z and yaw only
+  // The report (§3.2) optimizes x, y, z and yaw only, "assuming that the prior roll and pitch angles are
+  // already optimal", which needs a precisely calibrated IMU. With a MEMS IMU and the Madgwick prior
+  // (0.4° median tilt error in the simulated forest) that costs 1.2 % of vertical drift and a map layered in z;
+  // wiln therefore optimizes all six by default (docs/teach_repeat.md gives the measurement).
+  bool force_4dof = false;
 };
 
 struct MinimizerInput {

@@ -58,7 +58,7 @@ IcpConfig read_icp_config(config::Section reg) {
   auto em = reg.child("error_minimizer");
   const std::string type = em.text("type", "point_to_plane", {"point_to_plane", "point_to_point"});
   c.error_minimizer.type = type == "point_to_plane" ? ErrorMinimizerType::PointToPlane : ErrorMinimizerType::PointToPoint;
-  c.error_minimizer.force_4dof = em.flag("force_4dof", true);
+  c.error_minimizer.force_4dof = em.flag("force_4dof", ErrorMinimizerOptions{}.force_4dof);
   em.finish();
 
   auto tc = reg.child("transformation_checkers");
