@@ -20,6 +20,7 @@ option(WILN_BUILD_FUZZ "Build libFuzzer harnesses (needs clang)" OFF)
 option(WILN_BUILD_BASELINES "Build the PCL / Open3D side-by-side benchmark (not in CI)" OFF)
 option(WILN_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 option(WILN_NATIVE "Optimize for this machine's CPU (-march=native)" OFF)
+option(WILN_WITH_ROS "Build the ROS 1 adapters (ros/) when the Debian ROS 1 packages are found" ON)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(WilnModule)
@@ -33,6 +34,13 @@ find_package(SQLite3 REQUIRED)
 find_package(ZLIB REQUIRED)
 
 add_subdirectory(src/wiln)
+# ROS 1 adapters: only when the ROS packages are found (sets WILN_ROS_FOUND; docs/ros.md).
+set(WILN_ROS_FOUND OFF)
+if(WILN_WITH_ROS)
+  add_subdirectory(ros)
+else()
+  message(STATUS "wiln: ROS 1 adapters disabled (WILN_WITH_ROS=OFF); building without ROS support")
+endif()
 add_subdirectory(apps)
 
 if(WILN_BUILD_TESTS)
