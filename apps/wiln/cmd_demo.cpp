@@ -2,6 +2,8 @@
 // Teaches paths C and A, repeats each in clear weather, in snowfall, and two simulated days later after snow
 // accumulation, then prints a table in the form of the report's Table 2 and plots the cross-track error
 // against distance in the form of its Fig. 11. `--full` runs the report's campaign (3 teaches, 14 repeats).
+// By default each teach stops after `--teach-seconds` (50 s: ≈ 57 m of each path) so that the whole demo fits in
+// ≈ 15 minutes on two cores at the pipeline's present cost (docs/teach_repeat.md); 0 teaches whole paths.
 #include <algorithm>
 #include <atomic>
 #include <condition_variable>
@@ -34,6 +36,7 @@ struct DemoArgs {
   std::uint64_t seed = 1;
   bool full = false, quiet = false;
   int jobs = 0;
+  double teach_seconds = -1;  // < 0: the default (50 s, or whole paths with --full)
 };
 
 struct Job {
@@ -56,8 +59,10 @@ struct Job {
   double progress = 0;
 };
 
-std::vector<Job> default_jobs(const wiln::sim::World& w) {
-  const double a = w.paths.drive_path("A").length(), c = w.paths.drive_path("C").length();
+// `taught`: metres each teach covers (the whole path when it is longer).
+std::vector<Job> default_jobs(const wiln::sim::World& w, double taught) {
+  const double a = std::min(taught, w.paths.drive_path("A").length()),
+               c = std::min(taught, w.paths.drive_path("C").length());
   const double teach_v = 1.1, repeat_v = 1.4;
   std::vector<Job> j;
   j.emplace_back("TA", true, "A", false, "clear", 0, "", a / teach_v);
@@ -118,7 +123,11 @@ int run_demo(const DemoArgs& a) {
   const wiln::sim::World world = wiln::sim::generate_world(base.world, a.seed);
   wiln::sim::save_world(world, out / "world");
   auto scene = std::make_shared<const wiln::sim::Scene>(world);
-  std::vector<Job> jobs = a.full ? full_jobs(world) : default_jobs(world);
+  const double teach_seconds = a.teach_seconds >= 0 ? a.teach_seconds : (a.full ? 0.0 : 50.0);
+  std::vector<Job> jobs = a.full ? full_jobs(world) : default_jobs(world, teach_seconds > 0 ? 1.15 * teach_seconds : 1e9);
+  if (!a.quiet && teach_seconds > 0)
+    std::fprintf(stderr, "wiln demo: each teach drives %.0f s of its path (≈ %.0f m); --teach-seconds 0 teaches whole "
+                         "paths (hours at the present cost)\n", teach_seconds, 1.15 * (teach_seconds - 2));
 
   std::mutex m;
   std::condition_variable cv;
@@ -178,6 +187,7 @@ int run_demo(const DemoArgs& a) {
           o.map_name = job->path;
           o.out = out / "runs" / job->id;
           o.progress = progress;
+          o.duration = teach_seconds;
           job->outcome = wiln::closed_loop::run_teach(world, sc, pipeline, o, same_world ? scene : nullptr);
         } else {
           wiln::closed_loop::RepeatRunOptions o;
@@ -247,6 +257,9 @@ const wiln::cli::Registrar reg{{"demo", [](CLI::App& app, int& exit_code) {
   c->add_option("--seed", a->seed, "world seed");
   c->add_option("--config", a->config, "wiln YAML configuration (defaults: config/wiln.yaml)");
   c->add_flag("--full", a->full, "the report's whole campaign: 3 teaches, 14 repeats (18.8 km)");
+  c->add_option("--teach-seconds", a->teach_seconds,
+                "stop each teach after S simulated seconds (default 50, ≈ 57 m; 0 = whole paths, the default with --full)")
+      ->check(CLI::Range(0.0, 1e6));
   c->add_option("--jobs", a->jobs, "runs in parallel (default: 2, or 1 on a single core)")->check(CLI::Range(1, 64));
   c->add_flag("--quiet", a->quiet, "no progress bar");
   c->callback([a, &exit_code] { exit_code = run_demo(*a); });

@@ -1,11 +1,14 @@
 #include "wiln/teach_repeat/teach_session.hpp"
 
+#include <algorithm>
 #include <chrono>
+#include <limits>
 
 #include "wiln/control/reference_path_recorder.hpp"
 #include "wiln/core/error.hpp"
 #include "wiln/mapping/database_cell_storage.hpp"
 #include "wiln/mapping/mapper.hpp"
+#include "wiln/prior/trajectory_buffer.hpp"
 
 namespace wiln::teach_repeat {
 
@@ -27,6 +30,27 @@ struct TeachSession::State {
   control::ReferencePathRecorder recorder;
   std::int64_t sweeps = 0, rejected = 0, map_updates = 0;
   bool finished = false;
+  // The path is recorded at the prior's rate (100 Hz), not once per sweep (12 cm apart at 1.25 m/s): d_ref =
+  // 5 cm needs it. Poses between two sweeps take the map ← odometry correction interpolated between theirs.
+  double recorded_until = -std::numeric_limits<double>::infinity();
+  Isometry3 previous_correction = Isometry3::Identity();
+
+  void record_until(double t) {
+    const Isometry3& correction = localizer.map_from_odometry();
+    const auto& poses = localizer.integrator().trajectory().poses();
+    const double t0 = recorded_until;
+    auto it = std::upper_bound(poses.begin(), poses.end(), t0,
+                               [](double v, const prior::StampedPose& p) { return v < p.t; });
+    const prior::StampedPose c0{t0, Eigen::Quaterniond(previous_correction.linear()), previous_correction.translation()};
+    const prior::StampedPose c1{t, Eigen::Quaterniond(correction.linear()), correction.translation()};
+    for (; it != poses.end() && it->t < t; ++it) {
+      const double f = std::isfinite(t0) && t > t0 ? (it->t - t0) / (t - t0) : 1.0;
+      recorder.add(it->t, prior::interpolate(c0, c1, f).isometry() * it->isometry());
+    }
+    recorder.add(t, localizer.robot_pose(t));
+    recorded_until = t;
+    previous_correction = correction;
+  }
 
   State(const PipelineConfig& c, const std::filesystem::path& file, const std::string& n, store::MapMetadata meta,
         bool replace)
@@ -108,7 +132,7 @@ SweepRecord TeachSession::process_sweep(PointCloud sweep) {
     s.mapper.localize(loc.map_lidar);  // keep the window following the prior
   }
   // The reference path continues through rejected sweeps (on the prior): the robot did drive there.
-  s.recorder.add(loc.t, loc.map_robot);
+  if (loc.t > s.recorded_until) s.record_until(loc.t);
   rec.local_map_points = s.mapper.local_points();
   rec.loaded_cells = static_cast<std::int64_t>(s.mapper.loaded_cells());
   if (s.sweeps % kCheckpointSweeps == 0) {

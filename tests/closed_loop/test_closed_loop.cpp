@@ -1,0 +1,157 @@
+// Closed loop in the simulator (issue 6, "Tests in CI"): the first 45 m of path C taught by the scripted
+// operator, then repeated by wiln itself at v_nom = 1.5 m/s, with the acceptance bounds of the issue. (45 m,
+// not the whole path: the pipeline's cost — BENCHMARKS.md — makes a longer run too slow for CI; the full
+// acceptance runs are in BENCHMARKS.md.)
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <vector>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+
+#include "wiln/closed_loop/closed_loop.hpp"
+#include "wiln/sim/scene.hpp"
+#include "wiln/store/map_database.hpp"
+#include "wiln/teach_repeat/pipeline_config.hpp"
+#include "test_support.hpp"
+
+namespace fs = std::filesystem;
+using namespace wiln;
+
+namespace {
+
+fs::path temp_dir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("wiln_closed_loop_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+struct Fixture {
+  sim::SimConfig sim;
+  sim::World world;
+  std::shared_ptr<const sim::Scene> scene;
+  teach_repeat::PipelineConfig pipeline;
+  fs::path dir, db;
+  closed_loop::RunOutcome teach;
+
+  Fixture() {
+    sim = sim::read_sim_config(config::Section(YAML::Node(), "sim"));
+    world = sim::generate_world(sim.world, 3);
+    scene = std::make_shared<const sim::Scene>(world);
+    pipeline = teach_repeat::load_pipeline_config((test::source_dir() / "config" / "wiln.yaml").string());
+    dir = temp_dir("loop");
+    db = dir / "maps.db";
+    closed_loop::TeachRunOptions t;
+    t.path = "C";
+    t.db = db;
+    t.map_name = "C-short";
+    t.duration = 40;  // 2 s at rest, then ≈ 45 m of the forest road
+    t.out = dir / "teach";
+    teach = closed_loop::run_teach(world, sim, pipeline, t, scene);
+  }
+};
+
+Fixture& fixture() {
+  static Fixture f;
+  return f;
+}
+
+}  // namespace
+
+TEST(ClosedLoop, TeachBuildsAMapAndAPathCloseToTheTruth) {
+  auto& f = fixture();
+  const auto& s = f.teach.summary;
+  EXPECT_EQ(s.collisions, 0);
+  EXPECT_GT(s.distance_m, 40.0);
+  EXPECT_GT(s.sweeps, 380);
+  // The teach's own drift against ground truth stays small over 45 m of forest road.
+  EXPECT_LT(s.localization_error_max_m, 0.15);
+  store::MapDatabase db(f.db, store::MapDatabase::Access::ReadOnly);
+  const auto info = db.info("C-short");
+  EXPECT_GT(info.points, 50000);
+  EXPECT_EQ(info.metadata.extra.at("complete"), "true");
+  const auto path = db.read_trajectory("C-short", "path");
+  EXPECT_GT(path.size(), 700u);  // one pose every d_ref = 5 cm
+  std::vector<double> steps;
+  for (std::size_t i = 1; i < path.size(); ++i)
+    if (path[i].segment == path[i - 1].segment)
+      steps.push_back((path[i].pose.translation() - path[i - 1].pose.translation()).norm());
+  std::sort(steps.begin(), steps.end());
+  ASSERT_FALSE(steps.empty());
+  // A pose is kept once the robot is d_ref = 5 cm from the last one, checked at the prior's 100 Hz (≤ 1.5 cm
+  // per sample): between 5 and 6.5 cm, although sweeps come every 12 cm of driving.
+  std::printf("[ measured ] reference path: %zu poses, median spacing %.4f m\n", path.size(), steps[steps.size() / 2]);
+  EXPECT_GE(steps[steps.size() / 2], 0.05);
+  EXPECT_LT(steps[steps.size() / 2], 0.065);
+  EXPECT_TRUE(db.check().sound());
+  EXPECT_TRUE(fs::exists(f.dir / "teach" / "summary.json"));
+}
+
+TEST(ClosedLoop, RepeatInClearWeatherMeetsTheIssueBounds) {
+  auto& f = fixture();
+  closed_loop::RepeatRunOptions r;
+  r.db = f.db;
+  r.map_name = "C-short";
+  r.out = f.dir / "repeat";
+  const auto out = closed_loop::run_repeat(f.world, f.sim, f.pipeline, r, f.scene);
+  const auto& s = out.summary;
+  EXPECT_TRUE(s.completed);
+  EXPECT_EQ(s.collisions, 0);
+  EXPECT_TRUE(s.interventions.empty()) << s.interventions.front().cause;
+  EXPECT_LE(s.cross_track_median_m, 0.10);
+  EXPECT_LE(s.cross_track_max_m, 1.0);
+  // Physically: the true robot against the true taught path.
+  EXPECT_LE(s.cross_track_true_median_m, 0.10);
+  EXPECT_LE(s.cross_track_true_max_m, 1.0);
+  EXPECT_LE(s.localization_error_median_m, 0.10);
+  std::printf("[ measured ] repeat clear: cross-track median %.3f max %.3f m (true %.3f / %.3f), localization "
+              "error median %.3f max %.3f m, %lld sweeps, processing median %.0f ms\n",
+              s.cross_track_median_m, s.cross_track_max_m, s.cross_track_true_median_m, s.cross_track_true_max_m,
+              s.localization_error_median_m, s.localization_error_max_m, static_cast<long long>(s.sweeps),
+              s.processing_ms_median);
+  EXPECT_TRUE(fs::exists(f.dir / "repeat" / "summary.json"));
+  EXPECT_TRUE(fs::exists(f.dir / "repeat" / "sweeps.csv"));
+}
+
+TEST(ClosedLoop, RepeatFromTheEndInSnowfall) {
+  auto& f = fixture();
+  sim::SimConfig snow = f.sim;
+  snow.weather.precipitation = "snowfall";
+  closed_loop::RepeatRunOptions r;
+  r.db = f.db;
+  r.map_name = "C-short";
+  r.from_end = true;
+  r.seed = 9;
+  const auto out = closed_loop::run_repeat(f.world, snow, f.pipeline, r, f.scene);
+  const auto& s = out.summary;
+  EXPECT_TRUE(s.completed);
+  EXPECT_EQ(s.collisions, 0);
+  EXPECT_TRUE(s.interventions.empty()) << s.interventions.front().cause;
+  EXPECT_LE(s.cross_track_median_m, 0.10);
+  EXPECT_LE(s.cross_track_max_m, 1.0);
+  EXPECT_LE(s.cross_track_true_median_m, 0.10);
+  EXPECT_LE(s.cross_track_true_max_m, 1.0);
+  std::printf("[ measured ] repeat from the end in snowfall: cross-track true median %.3f max %.3f m\n",
+              s.cross_track_true_median_m, s.cross_track_true_max_m);
+}
+
+TEST(ClosedLoop, AWrongInitialPoseIsRefusedNotFollowed) {
+  auto& f = fixture();
+  closed_loop::RepeatRunOptions r;
+  r.db = f.db;
+  r.map_name = "C-short";
+  r.marker_error_translation = 0;  // the robot is where the path starts...
+  r.marker_error_yaw = 0;
+  r.given_pose_offset = from_xyz_rpy(6.0, 0, 0, 0, 0, 0.6);  // ...but the operator gives a pose 6 m and 34° off
+  r.max_interventions = 0;
+  const auto out = closed_loop::run_repeat(f.world, f.sim, f.pipeline, r, f.scene);
+  const auto& s = out.summary;
+  EXPECT_FALSE(s.completed);
+  ASSERT_FALSE(s.interventions.empty());
+  EXPECT_NE(s.interventions.front().cause.find("initialization refused"), std::string::npos)
+      << s.interventions.front().cause;
+  EXPECT_LT(s.distance_m, 0.5);  // it never drove off on a wrong pose
+}
