@@ -1,14 +1,15 @@
-// Mapping benchmarks (issue 4; numbers and commands in docs/mapping.md):
-//  - BM_MapUpdateForest: Mapper::update per RS-32 sweep (57 600 rays: insertion + normals + dynamic filter) on one
-//    core against a forest local map built by driving the simulator's path A with ground-truth poses. Target:
-//    median ≤ 20 ms.
-//  - BM_ReferenceForest: the hot-path cost of getting the ICP reference (latest snapshot), how stale it is when
-//    the registration takes it, the cost of a fresh snapshot, and the local map's size.
-//  - BM_StaleReferenceIcp: registration error with the latest (stale) snapshot vs a fully fresh one.
-//  - BM_Memory10km: 10 km of novel synthetic forest into the map database: peak RSS at 10 km / at 1 km (target
-//    ≤ 1.2) and database bytes per km.
-//   ./build/bench/bench_mapping --benchmark_filter=Forest     (≈ 3–5 min: world, scene, 300 m warm-up)
-//   ./build/bench/bench_mapping --benchmark_filter=Memory10km (≈ 15 min)
+// Mapping benchmarks (issue 4; numbers and commands in BENCHMARKS.md "Mapping", design in docs/mapping.md):
+//  - BM_MapUpdateForest/<threads>: Mapper::update per RS-32 sweep (57 600 rays: insertion + normals + dynamic
+//    filter) against a forest local map built by driving the simulator's path A with ground-truth poses (the
+//    warm-up uses every core; the measured sweeps WILN_BENCH_THREADS threads, default "1,2", each count continuing
+//    the drive). Target: median ≤ 20 ms on one core.
+//  - BM_Memory10km: 10 km of a synthetic forest in teach into the SQLite map database (DatabaseCellStorage), at a
+//    quarter of the RS-32's azimuth resolution: RSS, peak RSS, local-map points and database size every 500 m;
+//    peak RSS at the end / at 1 km (target ≤ 1.2) and database MiB per km.
+//   ./build/bench/bench_mapping --benchmark_filter=Forest      (≈ 5–10 min: world, scene, 300 m warm-up)
+//   ./build/bench/bench_mapping --benchmark_filter=Memory10km  (≈ 3 min of CPU; WILN_BENCH_MEM_STEP=4 halves it)
+// Environment: WILN_BENCH_WARMUP (m of warm-up, default 300), WILN_BENCH_ITERS (measured sweeps, default 200),
+// WILN_BENCH_THREADS, WILN_BENCH_KM (default 10), WILN_BENCH_MEM_STEP (m between sweeps, default 2).
 #include <benchmark/benchmark.h>
 #include <tbb/global_control.h>
 
@@ -24,6 +25,8 @@
 #include <random>
 #include <string>
 #include <vector>
+
+#include <unistd.h>
 
 #include "wiln/core/transform.hpp"
 #include "wiln/mapping/database_cell_storage.hpp"
@@ -125,11 +128,14 @@ ForestMap& forest_map() {
 }
 
 void BM_MapUpdateForest(benchmark::State& state) {
-  tbb::global_control one_core(tbb::global_control::max_allowed_parallelism, 1);
-  ForestMap& fm = forest_map();
+  ForestMap& fm = forest_map();  // warm-up with every core
+  const int threads = static_cast<int>(state.range(0));
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
   Mapper& mapper = *fm.mapper;
   std::vector<double> total, cpu, dyn, ins, nrm, vox;
-  double updated = 0, occluded = 0, searched = 0, inserted = 0, normals = 0, dirty = 0, removed = 0, in_range = 0, culled = 0, blocks = 0, scan_pts = 0;
+  double updated = 0, occluded = 0, searched = 0, no_beam = 0, short_beam = 0, inserted = 0, normals = 0, dirty = 0, nsearch = 0,
+         removed = 0, in_range = 0, culled = 0, blocks = 0, scan_pts = 0;
+  const double s0 = fm.s;
   for (auto _ : state) {
     state.PauseTiming();
     const PointCloud scan = forest().sweep(fm.s);
@@ -142,6 +148,8 @@ void BM_MapUpdateForest(benchmark::State& state) {
     updated += static_cast<double>(st.dynamic.points_updated);
     occluded += static_cast<double>(st.dynamic.points_occluded);
     searched += static_cast<double>(st.dynamic.points_searched);
+    no_beam += static_cast<double>(st.dynamic.points_no_beam);
+    short_beam += static_cast<double>(st.dynamic.points_short_beam);
     dyn.push_back(st.dynamic_ms);
     ins.push_back(st.insert_ms);
     nrm.push_back(st.normals_ms);
@@ -149,6 +157,7 @@ void BM_MapUpdateForest(benchmark::State& state) {
     inserted += static_cast<double>(st.inserted);
     normals += static_cast<double>(st.normals);
     dirty += static_cast<double>(st.dirty);
+    nsearch += static_cast<double>(st.normal_searches);
     removed += static_cast<double>(st.removed);
     in_range += static_cast<double>(st.dynamic.points_in_range);
     culled += static_cast<double>(st.dynamic.blocks_culled);
@@ -156,13 +165,18 @@ void BM_MapUpdateForest(benchmark::State& state) {
     scan_pts += static_cast<double>(st.scan_points);
   }
   const double n = static_cast<double>(total.size());
+  state.counters["threads"] = threads;
+  state.counters["path_m"] = s0;
   state.counters["median_ms"] = percentile(total, 0.5);
   state.counters["median_cpu_ms"] = percentile(cpu, 0.5);
   state.counters["map_updated"] = updated / n;
   state.counters["map_occluded"] = occluded / n;
   state.counters["map_searched"] = searched / n;
+  state.counters["map_no_beam"] = no_beam / n;
+  state.counters["map_short_beam"] = short_beam / n;
   state.counters["p90_ms"] = percentile(total, 0.9);
   state.counters["max_ms"] = percentile(total, 1.0);
+  // Stage times: CPU time of the calling thread (with more than one thread the workers' share is not counted).
   state.counters["dynamic_ms"] = percentile(dyn, 0.5);
   state.counters["insert_ms"] = percentile(ins, 0.5);
   state.counters["normals_ms"] = percentile(nrm, 0.5);
@@ -171,14 +185,243 @@ void BM_MapUpdateForest(benchmark::State& state) {
   state.counters["inserted"] = inserted / n;
   state.counters["normals"] = normals / n;
   state.counters["dirty"] = dirty / n;
+  state.counters["normal_searches"] = nsearch / n;
   state.counters["removed"] = removed / n;
   state.counters["map_in_range"] = in_range / n;
   state.counters["blocks_culled_pct"] = blocks > 0 ? 100.0 * culled / blocks : 0;
   state.counters["local_points"] = static_cast<double>(mapper.local_points());
   state.counters["warmup_s"] = fm.warm_seconds;
 }
-BENCHMARK(BM_MapUpdateForest)->Unit(benchmark::kMillisecond)->Iterations(200);
+
+// ---- memory over a long drive --------------------------------------------------------------------------------
+
+// A synthetic forest without end: flat ground with gentle hills and trees on a hashed 4 m grid (half the cells hold
+// one, radius 0.1–0.35 m), cast by a 32-ring lidar (−25° … +15°) with `azimuth_step` rad between rays and 2 cm of
+// range noise. Cheap enough for thousands of sweeps; the same place always holds the same trees.
+struct SyntheticForest {
+  static constexpr double kTreeCell = 4.0;
+  struct Tree {
+    Eigen::Vector2d c;
+    double r, top;
+  };
+  static double ground(double x, double y) { return 1.5 * std::sin(x / 90.0) * std::cos(y / 70.0); }
+  static std::uint64_t hash(std::int64_t i, std::int64_t j) {
+    std::uint64_t z = static_cast<std::uint64_t>(i) * 0x9E3779B97F4A7C15ULL ^ static_cast<std::uint64_t>(j) * 0xC2B2AE3D27D4EB4FULL;
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+    return z ^ (z >> 31);
+  }
+  static double unit(std::uint64_t h, int k) { return static_cast<double>((h >> (8 * k)) & 0xFF) / 255.0; }
+  // The path: a sinuous line along x, arc length ≈ x.
+  static Eigen::Vector2d path(double s) { return {s, 40.0 * std::sin(s / 200.0)}; }
+  static Isometry3 sensor_pose(double s) {
+    const Eigen::Vector2d p = path(s), q = path(s + 0.5);
+    const double yaw = std::atan2(q.y() - p.y(), q.x() - p.x());
+    return from_xyz_rpy(p.x(), p.y(), ground(p.x(), p.y()) + 1.5, 0, 0, yaw);
+  }
+  static std::vector<Tree> trees_near(const Eigen::Vector2d& c, double range) {
+    std::vector<Tree> out;
+    const auto i0 = static_cast<std::int64_t>(std::floor((c.x() - range) / kTreeCell));
+    const auto i1 = static_cast<std::int64_t>(std::floor((c.x() + range) / kTreeCell));
+    const auto j0 = static_cast<std::int64_t>(std::floor((c.y() - range) / kTreeCell));
+    const auto j1 = static_cast<std::int64_t>(std::floor((c.y() + range) / kTreeCell));
+    for (std::int64_t i = i0; i <= i1; ++i)
+      for (std::int64_t j = j0; j <= j1; ++j) {
+        const std::uint64_t h = hash(i, j);
+        if (unit(h, 0) < 0.5) continue;
+        Tree t;
+        t.c = Eigen::Vector2d((static_cast<double>(i) + 0.15 + 0.7 * unit(h, 1)) * kTreeCell,
+                              (static_cast<double>(j) + 0.15 + 0.7 * unit(h, 2)) * kTreeCell);
+        // Keep the track clear (3 m each side of the path).
+        if (std::abs(t.c.y() - 40.0 * std::sin(t.c.x() / 200.0)) < 3.0) continue;
+        t.r = 0.1 + 0.25 * unit(h, 3);
+        t.top = ground(t.c.x(), t.c.y()) + 8.0 + 8.0 * unit(h, 4);
+        if ((t.c - c).norm() < range + t.r) out.push_back(t);
+      }
+    return out;
+  }
+  static PointCloud sweep(const Isometry3& T, double azimuth_step, double range, std::mt19937_64& rng) {
+    const Eigen::Vector3d o = T.translation();
+    const std::vector<Tree> trees = trees_near(o.head<2>(), range);
+    // Trees by world azimuth bucket (1°) of the angular interval they cover.
+    constexpr int kBuckets = 360;
+    std::vector<std::vector<int>> bucket(kBuckets);
+    for (int t = 0; t < static_cast<int>(trees.size()); ++t) {
+      const Eigen::Vector2d d = trees[static_cast<std::size_t>(t)].c - o.head<2>();
+      const double dist = d.norm(), half = dist > trees[static_cast<std::size_t>(t)].r ? std::asin(trees[static_cast<std::size_t>(t)].r / dist) : M_PI;
+      const double az = std::atan2(d.y(), d.x());
+      const int b0 = static_cast<int>(std::floor((az - half) * kBuckets / (2 * M_PI)));
+      const int b1 = static_cast<int>(std::floor((az + half) * kBuckets / (2 * M_PI)));
+      for (int b = b0; b <= std::min(b1, b0 + kBuckets - 1); ++b) bucket[static_cast<std::size_t>(((b % kBuckets) + kBuckets) % kBuckets)].push_back(t);
+    }
+    std::normal_distribution<double> noise(0.0, 0.02);
+    const int columns = static_cast<int>(std::lround(2 * M_PI / azimuth_step));
+    PointCloud out(32 * columns);
+    Eigen::Index n = 0;
+    const Eigen::Matrix3d R = T.linear();
+    for (int c = 0; c < columns; ++c) {
+      const double az_s = -M_PI + (c + 0.5) * 2 * M_PI / columns;
+      for (int ring = 0; ring < 32; ++ring) {
+        const double el = (-25.0 + 40.0 * ring / 31.0) * M_PI / 180.0;
+        const Eigen::Vector3d d_s(std::cos(el) * std::cos(az_s), std::cos(el) * std::sin(az_s), std::sin(el));
+        const Eigen::Vector3d d = R * d_s;
+        double best = range;
+        // Ground: march the height function in 1 m steps, then bisect.
+        if (d.z() < 0) {
+          double t0 = 0, t1 = 0;
+          bool hit = false;
+          for (double t = 1.0; t < best; t += 1.0) {
+            const Eigen::Vector3d p = o + t * d;
+            if (p.z() <= ground(p.x(), p.y())) {
+              t0 = t - 1.0;
+              t1 = t;
+              hit = true;
+              break;
+            }
+          }
+          if (hit) {
+            for (int it = 0; it < 20; ++it) {
+              const double tm = 0.5 * (t0 + t1);
+              const Eigen::Vector3d p = o + tm * d;
+              (p.z() <= ground(p.x(), p.y()) ? t1 : t0) = tm;
+            }
+            best = t1;
+          }
+        }
+        const double az_w = std::atan2(d.y(), d.x());
+        const int b = std::clamp(static_cast<int>(std::floor((az_w + M_PI) * kBuckets / (2 * M_PI))), 0, kBuckets - 1);
+        const int bb = (b + kBuckets / 2) % kBuckets;  // buckets were filled from atan2 in [−π, π]: shift
+        for (const int ti : bucket[static_cast<std::size_t>(bb)]) {
+          const Tree& tr = trees[static_cast<std::size_t>(ti)];
+          const Eigen::Vector2d oc = o.head<2>() - tr.c, dh = d.head<2>();
+          const double a = dh.squaredNorm(), bq = oc.dot(dh), cq = oc.squaredNorm() - tr.r * tr.r;
+          const double disc = bq * bq - a * cq;
+          if (a < 1e-12 || disc < 0) continue;
+          const double t = (-bq - std::sqrt(disc)) / a;
+          if (t <= 0.5 || t >= best) continue;
+          const double z = o.z() + t * d.z();
+          if (z > tr.top || z < ground(tr.c.x(), tr.c.y()) - 0.5) continue;
+          best = t;
+        }
+        if (best >= range) continue;
+        out.points().col(n++) = (d_s * (best + noise(rng))).cast<float>();
+      }
+    }
+    out.resize(n);
+    return out;
+  }
+};
+
+std::int64_t file_bytes(const std::filesystem::path& p) {
+  std::error_code ec;
+  std::int64_t total = 0;
+  for (const char* suffix : {"", "-wal", "-shm"}) {
+    const auto sz = std::filesystem::file_size(p.string() + suffix, ec);
+    if (!ec) total += static_cast<std::int64_t>(sz);
+  }
+  return total;
+}
+
+// Drives WILN_BENCH_KM km (default 10) of the synthetic forest in teach with the map database as the voxel
+// manager's storage, one sweep every WILN_BENCH_MEM_STEP m (default 2), RS-32 geometry at a quarter of its azimuth
+// resolution (0.8°: ≈ 14 000 points per sweep, so that 10 km take minutes). Prints RSS, peak RSS, local-map
+// points, loaded cells and database size every 500 m.
+void BM_Memory10km(benchmark::State& state) {
+  const double km = std::getenv("WILN_BENCH_KM") ? std::atof(std::getenv("WILN_BENCH_KM")) : 10.0;
+  const double step = std::getenv("WILN_BENCH_MEM_STEP") ? std::atof(std::getenv("WILN_BENCH_MEM_STEP")) : 2.0;
+  const std::filesystem::path db = std::filesystem::temp_directory_path() /
+                                   ("wiln_bench_memory_" + std::to_string(::getpid()) + ".db");
+  for (auto _ : state) {
+    std::filesystem::remove(db);
+    {
+      store::MapDatabase d(db, store::MapDatabase::Access::ReadWrite);
+      d.create_map("forest", store::MapMetadata{});
+    }
+    MappingConfig cfg = forest_config();
+    double peak_1km = 0, peak_end = 0, rss_end = 0, max_local = 0;
+    std::vector<double> update_ms;
+    std::mt19937_64 rng(5);
+    reset_peak_rss();
+    std::printf("%8s %9s %9s %12s %7s %9s %8s\n", "km", "rss_MiB", "peak_MiB", "local_pts", "cells", "db_MiB", "upd_ms");
+    {
+      Mapper mapper(cfg, std::make_shared<DatabaseCellStorage>(db, "forest", true), MapMode::Teach);
+      double next_report = 0.5;
+      std::int64_t sweeps = 0;
+      for (double s = 0; s <= km * 1000.0 + 1e-9; s += step) {
+        const Isometry3 T = SyntheticForest::sensor_pose(s);
+        const PointCloud scan = SyntheticForest::sweep(T, 0.8 * M_PI / 180.0, cfg.sensor_range, rng);
+        const MapUpdateStats st = mapper.update(scan, T);
+        update_ms.push_back(st.cpu_ms);
+        ++sweeps;
+        max_local = std::max(max_local, static_cast<double>(st.map_points));
+        const double at = s / 1000.0;
+        if (at + 1e-9 >= next_report) {
+          const double peak = peak_rss_mib();
+          if (std::abs(at - 1.0) < step / 2000.0 + 1e-9 || (peak_1km == 0 && at >= 1.0)) peak_1km = peak;
+          std::printf("%8.1f %9.1f %9.1f %12lld %7zu %9.1f %8.1f\n", at, rss_mib(), peak,
+                      static_cast<long long>(st.map_points), mapper.loaded_cells(),
+                      static_cast<double>(file_bytes(db)) / (1024.0 * 1024.0),
+                      percentile(std::vector<double>(update_ms.end() - std::min<std::ptrdiff_t>(
+                                                          static_cast<std::ptrdiff_t>(update_ms.size()), 100),
+                                                      update_ms.end()),
+                                 0.5));
+          std::fflush(stdout);
+          next_report += 0.5;
+        }
+      }
+      mapper.flush();
+      peak_end = peak_rss_mib();
+      rss_end = rss_mib();
+      state.counters["sweeps"] = static_cast<double>(sweeps);
+    }
+    const double bytes = static_cast<double>(file_bytes(db));
+    state.counters["km"] = km;
+    state.counters["peak_rss_1km_MiB"] = peak_1km;
+    state.counters["peak_rss_end_MiB"] = peak_end;
+    state.counters["peak_ratio"] = peak_1km > 0 ? peak_end / peak_1km : 0;
+    state.counters["rss_end_MiB"] = rss_end;
+    state.counters["max_local_points"] = max_local;
+    state.counters["db_MiB_per_km"] = km > 0 ? bytes / (1024.0 * 1024.0) / km : 0;
+    state.counters["median_update_cpu_ms"] = percentile(update_ms, 0.5);
+    std::filesystem::remove(db);
+    std::filesystem::remove(db.string() + "-wal");
+    std::filesystem::remove(db.string() + "-shm");
+  }
+}
+
+int env_int(const char* name, int fallback) {
+  const char* v = std::getenv(name);
+  return v && *v ? std::atoi(v) : fallback;
+}
 
 }  // namespace
 
-BENCHMARK_MAIN();
+// WILN_BENCH_THREADS: the thread counts of BM_MapUpdateForest, comma-separated (default "1,2"; each continues the
+// drive where the previous stopped); WILN_BENCH_ITERS: measured sweeps per thread count (default 200).
+int main(int argc, char** argv) {
+  std::vector<int> threads;
+  {
+    const char* v = std::getenv("WILN_BENCH_THREADS");
+    std::string list = v && *v ? v : "1,2";
+    std::size_t pos = 0;
+    while (pos <= list.size()) {
+      const std::size_t comma = std::min(list.find(',', pos), list.size());
+      const int t = std::atoi(list.substr(pos, comma - pos).c_str());
+      if (t > 0) threads.push_back(t);
+      pos = comma + 1;
+    }
+    if (threads.empty()) threads.push_back(1);
+  }
+  const int iters = std::max(1, env_int("WILN_BENCH_ITERS", 200));
+  for (const int t : threads)
+    benchmark::RegisterBenchmark("BM_MapUpdateForest", BM_MapUpdateForest)
+        ->Arg(t)
+        ->Unit(benchmark::kMillisecond)
+        ->Iterations(iters);
+  benchmark::RegisterBenchmark("BM_Memory10km", BM_Memory10km)->Unit(benchmark::kSecond)->Iterations(1);
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -3,6 +3,8 @@
 // with a message naming it; norlab_icp_mapper's real scans.
 #include <gtest/gtest.h>
 
+#include "cli_run.hpp"
+
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -24,21 +26,9 @@ using namespace wiln;
 
 namespace {
 
-struct Out {
-  int status = -1;
-  std::string text;
-};
-Out wiln_run(const std::string& args) {
-  Out r;
-  FILE* p = popen((std::string(WILN_BINARY) + " " + args + " 2>&1").c_str(), "r");
-  if (!p) return r;
-  std::array<char, 4096> buf{};
-  while (fgets(buf.data(), buf.size(), p)) r.text += buf.data();
-  const int st = pclose(p);
-  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  return r;
-}
-bool has(const Out& o, const std::string& s) { return o.text.find(s) != std::string::npos; }
+using Out = wiln::test::CliOutput;
+using wiln::test::has;
+Out wiln_run(const std::string& args) { return wiln::test::run_cli(WILN_BINARY, args); }
 
 constexpr std::int64_t kSec = 1690000000;
 

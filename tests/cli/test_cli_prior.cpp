@@ -1,6 +1,8 @@
 // `wiln prior` end to end on a real BorealTC run: one TUM line per IMU sample, and clear errors.
 #include <gtest/gtest.h>
 
+#include "cli_run.hpp"
+
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -14,20 +16,9 @@
 #include "test_support.hpp"
 
 namespace {
-struct Out {
-  int status = -1;
-  std::string text;
-};
-Out wiln_run(const std::string& args) {
-  Out r;
-  FILE* p = popen((std::string(WILN_BINARY) + " " + args + " 2>&1").c_str(), "r");
-  if (!p) return r;
-  std::array<char, 4096> buf{};
-  while (fgets(buf.data(), buf.size(), p)) r.text += buf.data();
-  const int st = pclose(p);
-  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  return r;
-}
+using Out = wiln::test::CliOutput;
+using wiln::test::has;
+Out wiln_run(const std::string& args) { return wiln::test::run_cli(WILN_BINARY, args); }
 }  // namespace
 
 TEST(CliPrior, BorealTcSnowRunToTum) {

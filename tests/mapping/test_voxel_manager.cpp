@@ -48,7 +48,9 @@ std::vector<Eigen::Vector3d> long_path(std::mt19937_64& rng, double length, doub
   std::vector<Eigen::Vector3d> out;
   double x = 0, y = 0, yaw = 0;
   for (double s = 0; s < length / 2; s += step) {
-    yaw += turn(rng);
+    // Mean-reverting heading: the path wanders but keeps going (a free random walk sometimes curls up on
+    // itself, and then the local window holds most of the map, which is not what the RAM bound is about).
+    yaw += turn(rng) - 0.05 * yaw;
     x += step * std::cos(yaw);
     y += step * std::sin(yaw);
     out.emplace_back(x, y, 8.0 * std::sin(s / 150.0));

@@ -14,6 +14,8 @@ namespace {
 constexpr float kPi = 3.14159265358979f;
 constexpr float kTwoPi = 6.28318530717959f;
 constexpr float kEps = 1e-4f;  // ε of ALGORITHMS.md §4 (the floor of every weight)
+// m: slack of the conservative reach tests against float rounding (ranges ≤ a few hundred m: errors ~1e-5 m).
+constexpr float kReachMargin = 1e-3f;
 
 inline float wrap_pi(float a) {
   if (a > kPi) return a - kTwoPi;
@@ -82,19 +84,6 @@ std::optional<float> update_probability_dynamic_surface(float p, const Eigen::Ve
 
 // ---- AngularIndex -----------------------------------------------------------------------------------------
 
-int AngularIndex::row_of(float phi) const {
-  const int r = static_cast<int>(std::floor((phi + 0.5f * kPi) * inv_bin_phi_));
-  return std::clamp(r, 0, rows_ - 1);
-}
-
-int AngularIndex::col_of(float theta) const {
-  int c = static_cast<int>(std::floor((theta + kPi) * inv_bin_theta_));
-  // θ is within [−π, π] up to rounding (and a little beyond for window bounds): wrap without a division.
-  while (c >= cols_) c -= cols_;
-  while (c < 0) c += cols_;
-  return c;
-}
-
 void AngularIndex::build(const Eigen::Matrix3Xf& pts, float bin, float eps_a, float eps_d, float window) {
   if (!(bin > 0)) throw Error("AngularIndex: bin must be positive");
   cols_ = std::max(1, static_cast<int>(std::lround(kTwoPi / bin)));
@@ -143,10 +132,17 @@ void AngularIndex::build(const Eigen::Matrix3Xf& pts, float bin, float eps_a, fl
   }
   phis_.resize(entries_.size());
   thetas_.resize(entries_.size());
+  reaches_.resize(entries_.size());
   for (std::size_t i = 0; i < entries_.size(); ++i) {
     phis_[i] = entries_[i].phi;
     thetas_[i] = entries_[i].theta;
+    reaches_[i] = entries_[i].range * (1.0f + eps_a) + eps_d;
   }
+  row_empty_.assign(static_cast<std::size_t>(row_count_), 1);
+  for (int r = 0; r < row_count_; ++r)
+    row_empty_[static_cast<std::size_t>(r)] =
+        start_[static_cast<std::size_t>(r + 1) * static_cast<std::size_t>(cols_)] ==
+        start_[static_cast<std::size_t>(r) * static_cast<std::size_t>(cols_)];
 
   // Max-reach pyramid.
   Level base;
@@ -155,30 +151,38 @@ void AngularIndex::build(const Eigen::Matrix3Xf& pts, float bin, float eps_a, fl
   base.reach.assign(bins, -1.0f);
   for (std::size_t b = 0; b < bins; ++b)
     for (std::uint32_t i = start_[b]; i < start_[b + 1]; ++i)
-      base.reach[b] = std::max(base.reach[b], entries_[i].range * (1.0f + eps_a) + eps_d);
+      base.reach[b] = std::max(base.reach[b], reaches_[i]);
   // Dilated reach (separable max filter): a bin's value covers every bin a nearest search from it may visit.
   // A window of W rad reaches bins whose index differs by up to ceil(W / bin) (+1 for the query's offset
   // within its own bin).
   dilation_ = static_cast<int>(std::ceil(window / std::min(bin_phi_, bin_theta_))) + 1;
   {
-    const int R = row_count_, C = cols_, D = dilation_;
+    // Columns first (rows without points stay −1 and are skipped), on a copy of each row padded by D bins on
+    // both sides with its wrapped neighbours; then rows.
+    const int R = row_count_, C = cols_, D = std::min(dilation_, cols_);
     std::vector<float> tmp(bins, -1.0f);
+    std::vector<float> padded(static_cast<std::size_t>(C + 2 * D));
     for (int r = 0; r < R; ++r) {
+      if (row_empty_[static_cast<std::size_t>(r)]) continue;
       const float* src = &base.reach[static_cast<std::size_t>(r) * static_cast<std::size_t>(C)];
       float* dst = &tmp[static_cast<std::size_t>(r) * static_cast<std::size_t>(C)];
+      for (int c = 0; c < C + 2 * D; ++c) padded[static_cast<std::size_t>(c)] = src[((c - D) % C + C) % C];
       for (int c = 0; c < C; ++c) {
+        const float* w = &padded[static_cast<std::size_t>(c)];
         float m = -1.0f;
-        for (int k = -D; k <= D; ++k) m = std::max(m, src[((c + k) % C + C) % C]);
+        for (int k = 0; k <= 2 * D; ++k) m = std::max(m, w[k]);
         dst[c] = m;
       }
     }
     dilated_.assign(bins, -1.0f);
-    for (int r = 0; r < R; ++r)
-      for (int k = std::max(0, r - D); k <= std::min(R - 1, r + D); ++k) {
-        const float* src = &tmp[static_cast<std::size_t>(k) * static_cast<std::size_t>(C)];
+    for (int k = 0; k < R; ++k) {
+      if (row_empty_[static_cast<std::size_t>(k)]) continue;
+      const float* src = &tmp[static_cast<std::size_t>(k) * static_cast<std::size_t>(C)];
+      for (int r = std::max(0, k - dilation_); r <= std::min(R - 1, k + dilation_); ++r) {
         float* dst = &dilated_[static_cast<std::size_t>(r) * static_cast<std::size_t>(C)];
         for (int c = 0; c < C; ++c) dst[c] = std::max(dst[c], src[c]);
       }
+    }
   }
   levels_.push_back(std::move(base));
   while (levels_.back().rows > 1 || levels_.back().cols > 1) {
@@ -231,6 +235,7 @@ int AngularIndex::nearest(float phi, float theta, float max_sq, float& sq) const
     if (gp2 > best) return false;
     if (r < row0_) return dir > 0;  // below the rows holding points: only rows above can
     if (r >= row0_ + row_count_) return dir < 0;
+    if (row_empty_[static_cast<std::size_t>(r - row0_)]) return true;  // lidar rings leave most rows empty
     const std::uint32_t* row_start = &start_[static_cast<std::size_t>(r - row0_) * static_cast<std::size_t>(cols_)];
     scan_bin(row_start, cc);
     const int half = cols_ / 2;
@@ -344,7 +349,7 @@ DynamicFilterStats DynamicPointFilter::apply(LocalMap& map, const Eigen::Matrix3
 
   struct Result {
     bool culled = false, changed = false;
-    std::int64_t in_range = 0, updated = 0, surface = 0, occluded = 0, searched = 0;
+    std::int64_t in_range = 0, updated = 0, surface = 0, occluded = 0, searched = 0, no_beam = 0, short_beam = 0;
     std::vector<Eigen::Vector3f> removed;
   };
   std::vector<Result> results(blocks.size());
@@ -371,7 +376,7 @@ DynamicFilterStats DynamicPointFilter::apply(LocalMap& map, const Eigen::Matrix3
         }
         const float reach = index_.max_reach(ac.x() - ang - two_beta, ac.x() + ang + two_beta, th0, th1);
         const float slack = o_.surface_aware ? 2.0f * std::max(rho_, b.max_knn_radius) : 0.0f;
-        if (reach < 0 || reach < dc - rb - slack) {
+        if (reach < 0 || reach < dc - rb - slack - (kReachMargin + kReachMargin * 0.01f * dc)) {
           res.culled = true;
           continue;
         }
@@ -383,17 +388,29 @@ DynamicFilterStats DynamicPointFilter::apply(LocalMap& map, const Eigen::Matrix3
         if (d2 >= range * range) continue;
         ++res.in_range;
         const Eigen::Vector2f a = spherical_angles(m);
-        // No beam near, or every beam near stops in front of it: no update (one lookup, exact).
+        // No beam near, or every beam near stops in front of it: no update (one lookup, exact). The update
+        // needs reach(q) ≥ ‖m‖ (‖crossing‖ ≥ ‖m‖ − slack for a surface point); `margin` covers float rounding
+        // between this test and the update's own.
         const bool surface = o_.surface_aware && mp.normal_valid && !mp.isolated;
         const float slack = surface ? 2.0f * std::max(rho_, mp.knn_radius) : 0.0f;
-        if (index_.reach_near(a.x(), a.y()) < std::sqrt(d2) - slack) {
+        const float m_range = std::sqrt(d2);
+        const float needed = m_range - slack - (kReachMargin + kReachMargin * 0.01f * m_range);
+        if (index_.reach_near(a.x(), a.y()) < needed) {
           ++res.occluded;
           continue;
         }
         ++res.searched;
         float sq = 0;
         const int j = index_.nearest(a.x(), a.y(), max_sq, sq);
-        if (j < 0) continue;
+        if (j < 0) {
+          ++res.no_beam;
+          continue;
+        }
+        // The nearest beam stops in front of it: no update, without evaluating the rule.
+        if (index_.reach(j) < needed) {
+          ++res.short_beam;
+          continue;
+        }
         const auto p = update_point(mp, m, Rt, index_.entry(j).point, sq);
         if (!p) continue;
         ++res.updated;
@@ -413,6 +430,8 @@ DynamicFilterStats DynamicPointFilter::apply(LocalMap& map, const Eigen::Matrix3
     st.points_in_range += res.in_range;
     st.points_occluded += res.occluded;
     st.points_searched += res.searched;
+    st.points_no_beam += res.no_beam;
+    st.points_short_beam += res.short_beam;
     st.points_updated += res.updated;
     st.surface_updates += res.surface;
     st.points_removed += static_cast<std::int64_t>(res.removed.size());

@@ -24,8 +24,10 @@
 
 namespace wiln::mapping {
 
-// atan2 to within 2·10⁻⁷ rad (Abramowitz & Stegun 4.4.49 on [0, 1], |ε| ≤ 2·10⁻⁸, plus octant reduction):
-// below float resolution of an angle, about 5× faster than atan2f. Returns 0 for (0, 0).
+// atan2 to within 4·10⁻⁷ rad (Abramowitz & Stegun 4.4.49 on [0, 1], |ε| ≤ 2·10⁻⁸, plus octant reduction; the
+// rest is float rounding of the ratio, of the constants π and π/2 and of a result near ±π, whose ulp is
+// 2.4·10⁻⁷; measured worst 3.1·10⁻⁷ over 2·10⁸ samples): about 5× faster than atan2f. Returns 0 for (0, 0).
+// Scan and map points go through the same function, so the filter's angles are consistent with each other.
 inline float fast_atan2(float y, float x) {
   const float ax = std::fabs(x), ay = std::fabs(y);
   const float mx = ax > ay ? ax : ay, mn = ax > ay ? ay : ax;
@@ -83,6 +85,8 @@ class AngularIndex {
   bool empty() const { return entries_.empty(); }
   std::size_t size() const { return entries_.size(); }
   const Entry& entry(int i) const { return entries_[static_cast<std::size_t>(i)]; }
+  // range·(1 + eps_a) + eps_d of entry i (what reach_near() and max_reach() take the maximum of).
+  float reach(int i) const { return reaches_[static_cast<std::size_t>(i)]; }
   // Nearest point in (φ, θ) with squared angular distance ≤ max_sq (θ differences wrap); −1 when none.
   int nearest(float phi, float theta, float max_sq, float& sq) const;
   // Largest reach among the points whose bin lies within the search window (±2β_h, the `dilation` given to
@@ -101,13 +105,24 @@ class AngularIndex {
   float max_reach(float phi0, float phi1, float theta0, float theta1) const;
 
  private:
-  int row_of(float phi) const;
-  int col_of(float theta) const;
+  int row_of(float phi) const {
+    const int r = static_cast<int>(std::floor((phi + 0.5f * 3.14159265358979f) * inv_bin_phi_));
+    return std::clamp(r, 0, rows_ - 1);
+  }
+  int col_of(float theta) const {
+    int c = static_cast<int>(std::floor((theta + 3.14159265358979f) * inv_bin_theta_));
+    // θ is within [−π, π] up to rounding (and a little beyond for window bounds): wrap without a division.
+    while (c >= cols_) c -= cols_;
+    while (c < 0) c += cols_;
+    return c;
+  }
   float bin_phi_ = 0, bin_theta_ = 0, inv_bin_phi_ = 0, inv_bin_theta_ = 0;
   int rows_ = 0, cols_ = 0;       // full sphere
   int row0_ = 0, row_count_ = 0;  // rows holding points
   std::vector<Entry> entries_;    // sorted by bin
   std::vector<float> phis_, thetas_;  // the same, as arrays (the nearest search reads only these)
+  std::vector<float> reaches_;
+  std::vector<std::uint8_t> row_empty_;  // per row of [row0, row0 + row_count): no point in it
   std::vector<std::uint32_t> start_;  // per bin of rows [row0, row0 + row_count): first entry, plus the end
   struct Level {
     int rows = 0, cols = 0;
@@ -124,6 +139,8 @@ struct DynamicFilterStats {
   std::int64_t points_in_range = 0;  // map points within the sensor range in non-culled blocks
   std::int64_t points_occluded = 0;  // of those, rejected by the one-lookup reach test
   std::int64_t points_searched = 0;  // nearest-beam searches
+  std::int64_t points_no_beam = 0;   // of those, no beam within 2β_h
+  std::int64_t points_short_beam = 0;  // of those, the nearest beam stops in front (no update)
   std::int64_t points_updated = 0;   // probability changed (a beam within 2β_h and within reach)
   std::int64_t surface_updates = 0;  // of those, through the surface-aware comparison
   std::int64_t points_removed = 0;

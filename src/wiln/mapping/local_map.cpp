@@ -64,6 +64,8 @@ void Block::rebuild(int n) {
   voxel_start.clear();
   box.setEmpty();
   max_knn_radius = 0.0f;
+  vlo.setConstant(n);
+  vhi.setConstant(-1);
   int last = -1;
   for (std::uint32_t i = 0; i < points.size(); ++i) {
     const MapPoint& p = points[i];
@@ -71,6 +73,9 @@ void Block::rebuild(int n) {
       last = p.voxel;
       occupancy[static_cast<std::size_t>(last >> 6)] |= std::uint64_t{1} << (last & 63);
       voxel_start.push_back(i);
+      const Eigen::Vector3i l(last / (n * n), (last / n) % n, last % n);
+      vlo = vlo.cwiseMin(l);
+      vhi = vhi.cwiseMax(l);
     }
     box.extend(p.position);
     max_knn_radius = std::max(max_knn_radius, p.knn_radius);
@@ -232,7 +237,7 @@ bool LocalMap::any_within(const Eigen::Vector3f& p, float radius) const {
           if ((b->points[i].position - p).squaredNorm() < r2 && !(b->points[i].flags & MapPoint::kRemoved)) return true;
         if (b->indexed == 0) continue;
         const Eigen::Vector3i base = b->index * n;
-        const Eigen::Vector3i lo = (vmin - base).cwiseMax(0), hi = (vmax - base).cwiseMin(n - 1);
+        const Eigen::Vector3i lo = (vmin - base).cwiseMax(b->vlo), hi = (vmax - base).cwiseMin(b->vhi);
         for (int x = lo.x(); x <= hi.x(); ++x)
           for (int y = lo.y(); y <= hi.y(); ++y)
             for (int z = lo.z(); z <= hi.z(); ++z) {
@@ -262,8 +267,11 @@ void LocalMap::knn(const Eigen::Vector3f& p, int k, float max_distance, float st
         for (int bz = bmin.z(); bz <= bmax.z(); ++bz) {
           const Block* b = find_block(Eigen::Vector3i(bx, by, bz));
           if (!b || b->indexed == 0) continue;
+          // Only points within R count for exactness; a block whose points all lie farther is skipped.
+          if (b->box.squaredExteriorDistance(p) > R * R * 1.0001f) continue;
           const Eigen::Vector3i base = b->index * n;
-          const Eigen::Vector3i lo = (vmin - base).cwiseMax(0), hi = (vmax - base).cwiseMin(n - 1);
+          const Eigen::Vector3i lo = (vmin - base).cwiseMax(b->vlo), hi = (vmax - base).cwiseMin(b->vhi);
+          if ((lo.array() > hi.array()).any()) continue;
           for (int x = lo.x(); x <= hi.x(); ++x)
             for (int y = lo.y(); y <= hi.y(); ++y) {
                 const int v0 = (x * n + y) * n;

@@ -92,6 +92,9 @@ struct Block {
   std::vector<std::uint32_t> word_rank;   // occupied voxels before each occupancy word
   std::vector<std::uint32_t> voxel_start; // first point of each occupied voxel (rank order), plus the end
   Eigen::AlignedBox3f box;                // of the points (empty when none)
+  // Local voxel bounds of the indexed points per axis (vlo > vhi when none): queries clip their voxel ranges
+  // to them, so a thin surface (ground, a trunk) costs the voxels it occupies, not the block's.
+  Eigen::Vector3i vlo = Eigen::Vector3i::Constant(1), vhi = Eigen::Vector3i::Constant(0);
   float max_knn_radius = 0.0f;            // max knn_radius over the points
   bool modified = false;                  // in LocalMap's modified list
   bool normals_pending = false;           // in the mapper's list of blocks with kNew / kDirty points
@@ -266,7 +269,8 @@ void LocalMap::for_each_in_box(const Eigen::Vector3f& lo_p, const Eigen::Vector3
         const Block* b = find_block(Eigen::Vector3i(bx, by, bz));
         if (!b || b->indexed == 0) continue;
         const Eigen::Vector3i base = b->index * n;
-        const Eigen::Vector3i lo = (vmin - base).cwiseMax(0), hi = (vmax - base).cwiseMin(n - 1);
+        const Eigen::Vector3i lo = (vmin - base).cwiseMax(b->vlo), hi = (vmax - base).cwiseMin(b->vhi);
+        if ((lo.array() > hi.array()).any()) continue;
         for (int x = lo.x(); x <= hi.x(); ++x)
           for (int y = lo.y(); y <= hi.y(); ++y) {
             const int v0 = (x * n + y) * n;

@@ -29,23 +29,23 @@ std::int64_t mark_changed_neighbourhoods(LocalMap& map, std::span<const Eigen::V
           const float r = std::min(b->max_knn_radius, reach);
           if (b->box.exteriorDistance(x) > r) continue;
           // Only the voxels within this block's largest neighbourhood radius of x can hold an affected point.
-          const Eigen::Vector3i lo = (map.voxel_of(x - Eigen::Vector3f::Constant(r)) - b->index * n).cwiseMax(0);
-          const Eigen::Vector3i hi = (map.voxel_of(x + Eigen::Vector3f::Constant(r)) - b->index * n).cwiseMin(n - 1);
+          const Eigen::Vector3i lo = (map.voxel_of(x - Eigen::Vector3f::Constant(r)) - b->index * n).cwiseMax(b->vlo);
+          const Eigen::Vector3i hi = (map.voxel_of(x + Eigen::Vector3f::Constant(r)) - b->index * n).cwiseMin(b->vhi);
           bool hit = false;
           for (int vx = lo.x(); vx <= hi.x(); ++vx)
             for (int vy = lo.y(); vy <= hi.y(); ++vy) {
-                const int v0 = (vx * n + vy) * n;
-                const auto [first, last] = b->run_range(v0 + lo.z(), v0 + hi.z());
-                for (std::uint32_t i = first; i < last; ++i) {
-                  MapPoint& m = b->points[i];
-                  if (m.flags & (MapPoint::kNew | MapPoint::kDirty)) continue;
-                  if ((m.position - x).squaredNorm() <= m.knn_radius * m.knn_radius) {
-                    m.flags |= MapPoint::kDirty;
-                    ++marked;
-                    hit = true;
-                  }
+              const int v0 = (vx * n + vy) * n;
+              const auto [first, last] = b->run_range(v0 + lo.z(), v0 + hi.z());
+              for (std::uint32_t i = first; i < last; ++i) {
+                MapPoint& m = b->points[i];
+                if (m.flags & (MapPoint::kNew | MapPoint::kDirty)) continue;
+                if ((m.position - x).squaredNorm() <= m.knn_radius * m.knn_radius) {
+                  m.flags |= MapPoint::kDirty;
+                  ++marked;
+                  hit = true;
                 }
               }
+            }
           if (hit && !b->normals_pending) {
             b->normals_pending = true;
             pending.push_back(b);
@@ -100,6 +100,7 @@ NormalStats update_normals(LocalMap& map, std::span<Block* const> pending, const
     Neighbours nb;
     std::vector<Eigen::Matrix3Xf> buffers;  // one per neighbourhood size: plane_normal takes a Matrix3Xf
     std::vector<const MapPoint*> cand;
+    std::vector<MapPoint*> sparse;
     std::vector<float> cx, cy, cz;
     NormalStats st;
   };
@@ -116,6 +117,49 @@ NormalStats update_normals(LocalMap& map, std::span<Block* const> pending, const
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, pending.size(), 4), [&](const tbb::blocked_range<std::size_t>& r) {
     Scratch& sc = scratch.local();
     Neighbours& nb = sc.nb;
+    // Candidates: every indexed point in [lo, hi] (and possibly more), as arrays.
+    auto gather = [&](const Eigen::Vector3f& lo, const Eigen::Vector3f& hi) {
+      sc.cand.clear();
+      sc.cx.clear();
+      sc.cy.clear();
+      sc.cz.clear();
+      map.for_each_in_box(lo, hi, [&](const MapPoint& q) {
+        sc.cand.push_back(&q);
+        sc.cx.push_back(q.position.x());
+        sc.cy.push_back(q.position.y());
+        sc.cz.push_back(q.position.z());
+      });
+    };
+    // The normal of m from the candidates, which hold every point within R of m.
+    auto search_candidates = [&](MapPoint& m, float R) {
+      const std::size_t C = sc.cand.size();
+      const float px = m.position.x(), py = m.position.y(), pz = m.position.z();
+      nb.count = 0;
+      float worst = max_d * max_d;
+      for (std::size_t c = 0; c < C; ++c) {
+        const float dx = sc.cx[c] - px, dy = sc.cy[c] - py, dz = sc.cz[c] - pz;
+        const float d2 = dx * dx + dy * dy + dz * dz;
+        if (d2 > worst || (nb.count == k && d2 >= worst)) continue;
+        int q = nb.count < k ? nb.count : k - 1;
+        while (q > 0 && nb.sq_distance[static_cast<std::size_t>(q - 1)] > d2) {
+          nb.sq_distance[static_cast<std::size_t>(q)] = nb.sq_distance[static_cast<std::size_t>(q - 1)];
+          nb.point[static_cast<std::size_t>(q)] = nb.point[static_cast<std::size_t>(q - 1)];
+          --q;
+        }
+        nb.sq_distance[static_cast<std::size_t>(q)] = d2;
+        nb.point[static_cast<std::size_t>(q)] = sc.cand[c];
+        if (nb.count < k) ++nb.count;
+        if (nb.count == k) worst = nb.sq_distance[static_cast<std::size_t>(k - 1)];
+      }
+      // Exact when the k-th neighbour is within R (everything within R was gathered), or when R covers
+      // max_distance; otherwise search this point on its own.
+      const bool exact = (nb.count == k && nb.sq_distance[static_cast<std::size_t>(k - 1)] <= R * R) || R >= max_d;
+      if (!exact) {
+        ++sc.st.single_searches;
+        map.knn(m.position, k, max_d, R, nb);
+      }
+      set_normal(m, nb, k, max_d, isolation2, options.min_planarity_ratio, sc.buffers, sc.st);
+    };
     for (std::size_t bi = r.begin(); bi != r.end(); ++bi) {
       Block* b = pending[bi];
       // The flagged points of one voxel share one candidate gathering: every point within R of any point of
@@ -136,58 +180,40 @@ NormalStats update_normals(LocalMap& map, std::span<Block* const> pending, const
           i = j;
           continue;
         }
-        // Points of sparse neighbourhoods (a larger radius) are searched on their own: one of them must not
-        // make every point of the voxel scan a metre-wide box.
+        // Points of sparse neighbourhoods (a larger radius) are searched apart: one of them must not make
+        // every point of the voxel scan a metre-wide box.
         R = std::min(std::max(R, first_guess), std::min(batch_radius, max_d));
+        bool dense = false;
+        for (std::uint32_t t = i; t < j && !dense; ++t) dense = flagged(b->points[t]) && guess(b->points[t]) <= R;
+        if (!dense) {
+          for (std::uint32_t t = i; t < j; ++t)
+            if (flagged(b->points[t])) sc.sparse.push_back(&b->points[t]);
+          i = j;
+          continue;
+        }
         const int lx = v / (n * n), ly = (v / n) % n, lz = v % n;
         const Eigen::Vector3f lo = ((b->index * n + Eigen::Vector3i(lx, ly, lz)).cast<float>() * s).array() - R;
         const Eigen::Vector3f hi = lo + Eigen::Vector3f::Constant(s + 2 * R);
-        sc.cand.clear();
-        sc.cx.clear();
-        sc.cy.clear();
-        sc.cz.clear();
-        map.for_each_in_box(lo, hi, [&](const MapPoint& q) {
-          sc.cand.push_back(&q);
-          sc.cx.push_back(q.position.x());
-          sc.cy.push_back(q.position.y());
-          sc.cz.push_back(q.position.z());
-        });
-        const std::size_t C = sc.cand.size();
+        gather(lo, hi);
         for (std::uint32_t t = i; t < j; ++t) {
           MapPoint& m = b->points[t];
           if (!flagged(m)) continue;
           if (guess(m) > R) {
-            map.knn(m.position, k, max_d, guess(m), nb);
-            set_normal(m, nb, k, max_d, isolation2, options.min_planarity_ratio, sc.buffers, sc.st);
+            sc.sparse.push_back(&m);  // searched below
             continue;
           }
-          const float px = m.position.x(), py = m.position.y(), pz = m.position.z();
-          nb.count = 0;
-          float worst = max_d * max_d;
-          for (std::size_t c = 0; c < C; ++c) {
-            const float dx = sc.cx[c] - px, dy = sc.cy[c] - py, dz = sc.cz[c] - pz;
-            const float d2 = dx * dx + dy * dy + dz * dz;
-            if (d2 > worst || (nb.count == k && d2 >= worst)) continue;
-            int q = nb.count < k ? nb.count : k - 1;
-            while (q > 0 && nb.sq_distance[static_cast<std::size_t>(q - 1)] > d2) {
-              nb.sq_distance[static_cast<std::size_t>(q)] = nb.sq_distance[static_cast<std::size_t>(q - 1)];
-              nb.point[static_cast<std::size_t>(q)] = nb.point[static_cast<std::size_t>(q - 1)];
-              --q;
-            }
-            nb.sq_distance[static_cast<std::size_t>(q)] = d2;
-            nb.point[static_cast<std::size_t>(q)] = sc.cand[c];
-            if (nb.count < k) ++nb.count;
-            if (nb.count == k) worst = nb.sq_distance[static_cast<std::size_t>(k - 1)];
-          }
-          // Exact when the k-th neighbour is within R (everything within R was gathered), or when R covers
-          // max_distance; otherwise search this point on its own.
-          const bool exact =
-              (nb.count == k && nb.sq_distance[static_cast<std::size_t>(k - 1)] <= R * R) || R >= max_d;
-          if (!exact) map.knn(m.position, k, max_d, R, nb);
-          set_normal(m, nb, k, max_d, isolation2, options.min_planarity_ratio, sc.buffers, sc.st);
+          search_candidates(m, R);
         }
         i = j;
       }
+      // Sparse neighbourhoods (radius guess above the voxel batch's): a search of their own each (sharing a
+      // gathering between nearby sparse points measured no faster).
+      for (MapPoint* m : sc.sparse) {
+        ++sc.st.single_searches;
+        map.knn(m->position, k, max_d, guess(*m), nb);
+        set_normal(*m, nb, k, max_d, isolation2, options.min_planarity_ratio, sc.buffers, sc.st);
+      }
+      sc.sparse.clear();
       b->normals_pending = false;
       float mx = 0;
       for (std::uint32_t t = 0; t < b->indexed; ++t) mx = std::max(mx, b->points[t].knn_radius);
@@ -198,6 +224,7 @@ NormalStats update_normals(LocalMap& map, std::span<Block* const> pending, const
   for (const Scratch& sc : scratch) {
     st.computed += sc.st.computed;
     st.degenerate += sc.st.degenerate;
+    st.single_searches += sc.st.single_searches;
   }
   return st;
 }

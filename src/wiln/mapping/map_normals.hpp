@@ -20,6 +20,7 @@ namespace wiln::mapping {
 
 struct NormalStats {
   std::int64_t computed = 0, degenerate = 0, dirty_marked = 0;
+  std::int64_t single_searches = 0;  // normals whose neighbours needed a search of their own (sparse or inexact)
 };
 
 // Marks kDirty every indexed, not-new point whose neighbourhood radius reaches one of `changed` (positions

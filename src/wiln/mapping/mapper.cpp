@@ -226,6 +226,7 @@ MapUpdateStats Mapper::update(const PointCloud& scan, const Isometry3& T, std::o
     pending_.clear();
     st.normals = ns.computed;
     st.degenerate = ns.degenerate;
+    st.normal_searches = ns.single_searches;
     st.normals_ms = thread_cpu_ms() - tn;
 
     ++version_;

@@ -41,6 +41,7 @@ struct MapUpdateStats {
   std::int64_t normals = 0;          // normals computed (new + old with a changed neighbourhood)
   std::int64_t degenerate = 0;       // of those, degenerate neighbourhoods
   std::int64_t dirty = 0;            // old points whose neighbourhood changed
+  std::int64_t normal_searches = 0;  // normals needing a neighbour search of their own (sparse neighbourhoods)
   DynamicFilterStats dynamic;
   std::int64_t map_points = 0;       // local map after the update
   std::int64_t loaded_cells = 0;

@@ -1,5 +1,7 @@
 // End-to-end tests of `wiln bag info|prior|from-sim` (exit codes, messages, JSON) on the real bags.
 #include <gtest/gtest.h>
+
+#include "cli_run.hpp"
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -13,21 +15,9 @@
 
 namespace {
 
-struct Out {
-  int status = -1;
-  std::string text;
-};
-Out wiln_run(const std::string& args) {
-  Out r;
-  FILE* p = popen((std::string(WILN_BINARY) + " " + args + " 2>&1").c_str(), "r");
-  if (!p) return r;
-  std::array<char, 4096> buf{};
-  while (fgets(buf.data(), buf.size(), p)) r.text += buf.data();
-  const int st = pclose(p);
-  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  return r;
-}
-bool has(const Out& o, const std::string& s) { return o.text.find(s) != std::string::npos; }
+using Out = wiln::test::CliOutput;
+using wiln::test::has;
+Out wiln_run(const std::string& args) { return wiln::test::run_cli(WILN_BINARY, args); }
 
 TEST(CliBag, InfoLikeRosbagInfo) {
   WILN_REQUIRE_DATA("robot_localization/test1.bag");
