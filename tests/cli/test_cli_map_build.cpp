@@ -245,20 +245,7 @@ TEST(CliMapBuild, NorlabIcpMapperScans) {
   const auto src = test::data_dir() / "norlab_icp_mapper";
   store::fixtures::TempDir dir;
   std::string tum;
-  {
-    std::ifstream f(src / "trajectory.csv");
-    std::string line;
-    std::getline(f, line);
-    while (std::getline(f, line)) {
-      std::stringstream ss(line);
-      std::vector<std::string> c;
-      std::string cell;
-      for (int i = 0; i < 11 && std::getline(ss, cell, ','); ++i) c.push_back(cell);
-      if (c.size() < 11) continue;
-      tum += c[0] + "." + std::string(9 - c[1].size(), '0') + c[1] + " " + c[4] + " " + c[5] + " " + c[6] + " " +
-             c[7] + " " + c[8] + " " + c[9] + " " + c[10] + "\n";
-    }
-  }
+  for (const auto& p : test::read_odometry_csv(src / "trajectory.csv")) tum += tum_line(p.t(), p.pose);
   io::write_text_atomic(dir / "poses.tum", tum);
   const Out o = wiln_run("map build --scans " + (src / "scans").string() + " --poses " + (dir / "poses.tum").string() +
                          " --db " + (dir / "m.wiln").string() + " --name norlab --register --deskew --quiet --report " +

@@ -179,24 +179,8 @@ TEST(Offline, NorlabIcpMapperScans) {
   const auto dir = test::data_dir() / "norlab_icp_mapper";
   // trajectory.csv: sec, nanosec, frame, child, x, y, z, qx, qy, qz, qw, … (ROS Odometry, map ← base_link).
   std::map<std::string, Isometry3> poses;
-  {
-    std::ifstream f(dir / "trajectory.csv");
-    std::string line;
-    std::getline(f, line);
-    while (std::getline(f, line)) {
-      std::stringstream ss(line);
-      std::vector<std::string> c;
-      std::string cell;
-      for (int i = 0; i < 11 && std::getline(ss, cell, ','); ++i) c.push_back(cell);
-      if (c.size() < 11) continue;
-      Isometry3 T = Isometry3::Identity();
-      T.translation() = Eigen::Vector3d(std::stod(c[4]), std::stod(c[5]), std::stod(c[6]));
-      T.linear() = Eigen::Quaterniond(std::stod(c[10]), std::stod(c[7]), std::stod(c[8]), std::stod(c[9]))
-                       .normalized()
-                       .toRotationMatrix();
-      poses["cloud_" + c[0] + "_" + c[1] + ".vtk"] = T;
-    }
-  }
+  for (const auto& p : test::read_odometry_csv(dir / "trajectory.csv"))
+    poses["cloud_" + p.sec + "_" + p.nanosec + ".vtk"] = p.pose;
   std::vector<std::filesystem::path> files;
   for (const auto& e : std::filesystem::directory_iterator(dir / "scans")) files.push_back(e.path());
   std::sort(files.begin(), files.end());  // cloud_<sec>_<nsec>: these four have the same second, 9-digit nsec

@@ -2,6 +2,8 @@
 
 #include <chrono>
 #include <cstdlib>
+#include <fstream>
+#include <sstream>
 
 namespace wiln::test {
 
@@ -13,6 +15,29 @@ std::filesystem::path source_dir() {
 std::filesystem::path data_dir() {
   if (const char* d = std::getenv("WILN_DATA_DIR")) return d;
   return source_dir().parent_path() / "shared" / "data";
+}
+
+std::vector<StampedOdometryPose> read_odometry_csv(const std::filesystem::path& csv) {
+  std::vector<StampedOdometryPose> out;
+  std::ifstream f(csv);
+  std::string line;
+  std::getline(f, line);  // header
+  while (std::getline(f, line)) {
+    std::stringstream ss(line);
+    std::vector<std::string> c;
+    std::string cell;
+    for (int i = 0; i < 11 && std::getline(ss, cell, ','); ++i) c.push_back(cell);
+    if (c.size() < 11) continue;
+    StampedOdometryPose p;
+    p.sec = c[0];
+    p.nanosec = c[1];
+    p.pose.translation() = Eigen::Vector3d(std::stod(c[4]), std::stod(c[5]), std::stod(c[6]));
+    p.pose.linear() = Eigen::Quaterniond(std::stod(c[10]), std::stod(c[7]), std::stod(c[8]), std::stod(c[9]))
+                          .normalized()
+                          .toRotationMatrix();
+    out.push_back(p);
+  }
+  return out;
 }
 
 std::uint64_t fresh_seed() {

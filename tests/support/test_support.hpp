@@ -7,6 +7,9 @@
 #include <filesystem>
 #include <random>
 #include <string>
+#include <vector>
+
+#include "wiln/core/transform.hpp"
 
 namespace wiln::test {
 
@@ -14,6 +17,15 @@ namespace wiln::test {
 std::filesystem::path data_dir();
 // The project root (for config/wiln.yaml).
 std::filesystem::path source_dir();
+
+// norlab_icp_mapper/trajectory.csv (ROS Odometry columns: sec, nanosec, frame, child, x, y, z, qx, qy, qz, qw,
+// …; map ← base_link): one pose per row, with its stamp as written (for matching cloud_<sec>_<nsec> names).
+struct StampedOdometryPose {
+  std::string sec, nanosec;
+  Isometry3 pose = Isometry3::Identity();
+  double t() const { return std::stod(sec) + 1e-9 * std::stod(nanosec); }
+};
+std::vector<StampedOdometryPose> read_odometry_csv(const std::filesystem::path& csv);
 
 // A fresh seed each run (or WILN_TEST_SEED); recorded as a test property and printed on failure.
 std::uint64_t fresh_seed();
