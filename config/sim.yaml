@@ -47,9 +47,8 @@ sim:
     accel_bias_walk: 5.0e-4  # m/s²/√s
     gyro_bias_init: 0.002    # rad/s, 1σ
     accel_bias_init: 0.05    # m/s², 1σ
-    vibration_gyro: 0.02     # rad/s, 1σ at full vibration
-    vibration_accel_xy: 2.0  # m/s²
-    vibration_accel_z: 1.2   # m/s²
+    vibration_gyro: [0.024, 0.016, 0.009]  # rad/s per IMU axis x y z, 1σ at full vibration (borealtc SNOW 00)
+    vibration_accel: [1.5, 3.2, 0.95]      # m/s² per axis x y z (borealtc SNOW 00 driving)
     vibration_speed: 0.3     # m/s at which vibration is full
     gravity: 9.80665
     extrinsic: "0 0 0.4 0 0 0"       # base_link → imu
@@ -72,6 +71,13 @@ sim:
     accumulation_per_day: 0.05  # fresh snow on open flat ground, m/day
     plow_bank_per_day: 0.12     # snowbank growth along plowed garage roads, m/day
     cabin_drift_per_day: 0.15   # wind drift by the cabin, m/day
+    site_changes: true          # truck parked by the garage (R14) and moved concrete blocks (§6.5); false: snow only (R9)
+    # Snow load on conifers and shrubs (§5.3 Trails, §6.2 deep woods). The crowns intercept what the ground
+    # under them does not get; load = capacity·(1 − exp(−intercepted/capacity)) (Hedstrom & Pomeroy 1998).
+    crown_snow_capacity: 0.12   # fresh snow a crown holds before unloading, m (≈ 12 kg/m² for spruce)
+    branch_droop_deg: 25.0      # downward rotation of a full-length branch at full load, degrees
+    crown_snow_cover: 0.5       # fraction of needle clumps carrying a visible snow lump at full load
+    shrub_flatten: 0.6          # fraction of a shrub's height above the snow surface lost at full load
   operator:                  # scripted teach driver
     speed: 1.25              # m/s
     lookahead: 3.0           # m
@@ -80,5 +86,11 @@ sim:
     steering_noise: 0.03     # rad/s
     max_omega: 1.0           # rad/s (§4.2)
     start_delay: 2.0         # s at rest before driving off (the IMU initialises standing still)
+  movers:                    # people and cars moving during a run (off by default), to judge a dynamic-point filter
+    count: 0                 # number of movers, drawn from the world seed
+    car_fraction: 0.3        # share of cars (on path C); the rest are people walking on any path
+    person_speed: 1.3        # m/s mean (±25 %)
+    car_speed: 4.0           # m/s mean (±25 %)
+    window: 60.0             # m of path each mover goes back and forth over
   physics_dt: 0.01           # s (must divide the IMU period)
   real_time: false           # pace to the wall clock

@@ -1,11 +1,13 @@
 // The closed loop end to end: the operator drives a path of the full world, the recorder writes the
 // documented run layout, and a saved world loads back identical.
 #include <gtest/gtest.h>
+#include <zlib.h>
 
 #include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <yaml-cpp/yaml.h>
 
 #include "shared_world.hpp"
@@ -121,8 +123,50 @@ TEST(SimDrive, SavedWorldLoadsBackIdentical) {
   const World w = generate_world(small, 99);
   const auto dir = temp_dir("world");
   save_world(w, dir);
-  for (const char* f : {"world.yaml", "paths.csv", "trees.csv", "buildings.csv", "world.svg"})
+  for (const char* f : {"world.yaml", "paths.csv", "trees.csv", "buildings.csv", "world.svg", "world.png"})
     EXPECT_TRUE(std::filesystem::exists(dir / f)) << f;
+  // world.png is a valid PNG (signature, CRCs, IHDR, inflated scanlines) of the top view, 1 m per pixel.
+  {
+    std::ifstream in(dir / "world.png", std::ios::binary);
+    const std::string png((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    ASSERT_GT(png.size(), 8u);
+    EXPECT_EQ(png.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
+    auto u32 = [&](std::size_t at) {
+      std::uint32_t v = 0;
+      for (int k = 0; k < 4; ++k) v = v << 8 | static_cast<unsigned char>(png[at + k]);
+      return v;
+    };
+    std::uint32_t width = 0, height = 0;
+    std::string idat;
+    bool end = false;
+    for (std::size_t at = 8; at + 12 <= png.size() && !end;) {
+      const std::uint32_t len = u32(at);
+      const std::string type = png.substr(at + 4, 4);
+      ASSERT_LE(at + 12 + len, png.size());
+      const auto crc = static_cast<std::uint32_t>(crc32(0L, reinterpret_cast<const Bytef*>(png.data() + at + 4), len + 4));
+      EXPECT_EQ(crc, u32(at + 8 + len)) << type;
+      if (type == "IHDR") width = u32(at + 8), height = u32(at + 12);
+      if (type == "IDAT") idat += png.substr(at + 8, len);
+      end = type == "IEND";
+      at += 12 + len;
+    }
+    EXPECT_TRUE(end);
+    const Image img = world_image(w);
+    EXPECT_EQ(width, static_cast<std::uint32_t>(img.width));
+    EXPECT_EQ(height, static_cast<std::uint32_t>(img.height));
+    uLongf n = static_cast<uLongf>(height) * (3 * width + 1);
+    std::string raw(n, '\0');
+    ASSERT_EQ(uncompress(reinterpret_cast<Bytef*>(raw.data()), &n, reinterpret_cast<const Bytef*>(idat.data()),
+                         static_cast<uLong>(idat.size())), Z_OK);
+    EXPECT_EQ(n, static_cast<uLongf>(height) * (3 * width + 1));
+    // The garage marker's centre is black, at the garage's pixel.
+    const Eigen::Vector2d g = w.paths.place("garage").position;
+    const int i = static_cast<int>(g.x() - w.bare.origin().x()), j = static_cast<int>(w.bare.max_corner().y() - g.y());
+    const std::size_t px = static_cast<std::size_t>(j) * (3 * width + 1) + 1 + 3 * static_cast<std::size_t>(i);
+    EXPECT_EQ(raw[px], 0);
+    EXPECT_EQ(raw[px + 1], 0);
+    EXPECT_EQ(raw[px + 2], 0);
+  }
   const World back = load_world(dir);
   EXPECT_EQ(back.hash(), w.hash());
   // A tampered recipe is refused instead of silently giving another world.

@@ -4,7 +4,8 @@
 //    small point-to-plane error (sim must not depend on wiln's registration code).
 // (The smallest eigenvalue of Σ n nᵀ does NOT show the effect in the simulator: docs/sim.md, "Findings".)
 //  - §5.3 / Fig. 15–16: after snow accumulation the scan overlap with the teach-time map (points within
-//    0.5 m) drops far more near the cabin, where the drift changes the terrain's steepness, than on a trail.
+//    0.5 m) drops far more near the cabin, where the drift changes the terrain's steepness, than in the woods
+//    (drooping loaded branches) or at the garage, which drops once a truck is parked (R14).
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
@@ -138,8 +139,10 @@ TEST(SimFindings, PerturbationErrorIsFlatterInTrailCorridors) {
   EXPECT_LT(trail, 0.85 * road);
 }
 
-// Fraction of a sweep at arc `s` of path B in world `after` lying within 0.5 m of the teach map (three
-// sweeps at s − 4, s, s + 4 in world `before`), like the report's §5.3 overlap.
+// Fraction of a sweep at arc `s` + 1 of path B in world `after` lying within 0.5 m of the teach map, like the
+// report's §5.3 overlap. The map is nine teach sweeps every 2 m over s ± 8 in world `before`: dense, as the
+// report's map built from the whole teach run is, so that a scan overlaps its own world at ≈ 0.99 everywhere
+// (with three sweeps the open garage yard overlapped itself at only 0.91: sampling, not change).
 double overlap(const World& before, const Scene& s0, const World& after, const Scene& s1, double s) {
   Lidar lidar(LidarConfig{}, 1, Eigen::Matrix<double, 6, 1>((Eigen::Matrix<double, 6, 1>() << -1.065, -0.76, 0, 1.065, 0.76, 0.85).finished()));
   const Path& b = before.paths.b;
@@ -153,7 +156,7 @@ double overlap(const World& before, const Scene& s0, const World& after, const S
     return out;
   };
   VoxelMap map;
-  for (double d : {-4.0, 0.0, 4.0})
+  for (double d = -8; d <= 8; d += 2)
     for (const auto& p : points(before, s0, s + d)) map[key(p, 0.5)].push_back(p);
   const auto scan = points(after, s1, s + 1.0);
   int hit = 0;
@@ -176,20 +179,53 @@ double overlap(const World& before, const Scene& s0, const World& after, const S
   return static_cast<double>(hit) / static_cast<double>(std::max<size_t>(1, scan.size()));
 }
 
+// §5.3, Fig. 15: after snowfall (run R9) the overlap drops most near the cabin (the drift changes the slope)
+// and, less, in the woods (loaded branches droop: weather.branch_droop_deg), while the garage, whose walls do
+// not move, hardly changes; the garage drops later, when the banks have grown and a truck is parked (R14).
 TEST(SimFindings, AccumulationCutsOverlapMostNearTheCabin) {
   const World& before = shared_world();
-  World after = before;
-  apply_accumulation(after, 4.0, WeatherConfig{});
-  const Scene s0(before), s1(after);
+  const double days = 4.0;
+  WeatherConfig r9;
+  r9.site_changes = false;  // snow only: right after the snowfall
+  World after = before, later = before;
+  apply_accumulation(after, days, r9);
+  apply_accumulation(later, days, WeatherConfig{});  // plus the truck and moved blocks (R14, §6.5)
+  const Scene s0(before), s1(after), s2(later);
   const double L = before.paths.b.length(), shared = before.paths.shared_length;
-  const double trail_teach = overlap(before, s0, before, s0, shared + 100);
-  const double trail = 0.5 * (overlap(before, s0, after, s1, shared + 100) + overlap(before, s0, after, s1, shared + 250));
-  const double cabin = 0.5 * (overlap(before, s0, after, s1, L - 15) + overlap(before, s0, after, s1, L - 35));
-  std::printf("overlap: trail teach %.3f, after 4 days: trail %.3f, cabin %.3f\n", trail_teach, trail, cabin);
-  RecordProperty("trail_overlap", std::to_string(trail));
-  RecordProperty("cabin_overlap", std::to_string(cabin));
-  EXPECT_GT(trail_teach, 0.9);        // the same world overlaps itself (noise, other positions)
-  EXPECT_LT(cabin, trail - 0.15);     // the cabin's drift changes the scene most (§5.3, run R9)
+  struct Area {
+    double teach = 0, after = 0;
+  };
+  auto area = [&](const char* name, const std::vector<double>& arcs, const World& w, const Scene& sc) {
+    Area r;
+    for (double a : arcs) {
+      const double t = overlap(before, s0, before, s0, a), o = overlap(before, s0, w, sc, a);
+      std::printf("  %s arc %.0f: teach %.3f, after %.0f days %.3f\n", name, a, t, days, o);
+      r.teach += t / static_cast<double>(arcs.size());
+      r.after += o / static_cast<double>(arcs.size());
+    }
+    std::printf("%s: teach %.3f, after %.3f\n", name, r.teach, r.after);
+    RecordProperty(std::string(name) + "_overlap", std::to_string(r.after));
+    return r;
+  };
+  const std::vector<double> garage_arcs = {5, 15, 25};
+  const Area garage = area("garage", garage_arcs, after, s1);
+  const Area woods = area("woods", {shared + 100, shared + 175, shared + 250, shared + 325}, after, s1);
+  const Area cabin = area("cabin", {L - 15, L - 35}, after, s1);
+  const Area garage_r14 = area("garage_with_truck", garage_arcs, later, s2);
+  // A scan overlaps its own world almost fully (noise, 1 m from the map's poses).
+  EXPECT_GT(garage.teach, 0.97);
+  EXPECT_GT(woods.teach, 0.97);
+  EXPECT_GT(cabin.teach, 0.97);
+  // The cabin's drift changes the scene most (R9's failed initialisations), far beyond the other areas.
+  EXPECT_LT(cabin.after, woods.after - 0.15);
+  EXPECT_LT(cabin.after, garage.after - 0.15);
+  // The woods change: branch droop under snow load. Without it (droop 0) the woods dropped by 0.002 only
+  // (measured, docs/sim.md); with the default load they drop by ≈ 0.035.
+  EXPECT_GT(woods.teach - woods.after, 0.02);
+  // The truck and moved blocks cut the garage's overlap further (R14 lowest in the garage, Fig. 15).
+  EXPECT_LT(garage_r14.after, garage.after - 0.03);
+  // Not asserted (docs/sim.md, Findings): woods below garage. Measured: 0.956 vs 0.961 after 4 days, 0.980 vs
+  // 0.988 after 2 days — the right order but within the pose-to-pose scatter (±0.01).
 }
 
 }  // namespace

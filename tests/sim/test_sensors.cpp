@@ -58,7 +58,7 @@ TEST(SimSensors, GyroIntegratesToGroundTruthYaw) {
 
 TEST(SimSensors, AccelerometerIntegratesToGroundTruthVelocity) {
   SimConfig c = quiet_config();
-  c.imu.vibration_accel_xy = c.imu.vibration_accel_z = c.imu.vibration_gyro = 0;
+  c.imu.vibration_accel = c.imu.vibration_gyro = {0, 0, 0};
   c.imu.accel_bias_init = 0;
   World w = flat_world(150);
   for (int j = 0; j < w.bare.ny(); ++j)  // a gentle slope, so gravity leaks into x if frames are wrong
@@ -202,11 +202,13 @@ TEST(SimSensors, ImuNoiseMatchesBorealtcSnow) {
               [&] { std::ostringstream o; o << sim_moving.transpose().format(f); return o.str(); }().c_str());
   for (int k = 0; k < 6; ++k) {
     SCOPED_TRACE("axis " + std::to_string(k));
-    // Within a factor 2.5 per axis: the Warthog is not a Husky, but the magnitudes must be the real ones.
+    // Standing still: one white-noise level for all axes (the real ones differ by up to 2×), so a factor 2.5.
     EXPECT_GT(sim_still[k], still[k] / 2.5);
     EXPECT_LT(sim_still[k], still[k] * 2.5);
-    EXPECT_GT(sim_moving[k], moving[k] / 2.5);
-    EXPECT_LT(sim_moving[k], moving[k] * 2.5);
+    // Driving: vibration is calibrated per axis, so within 25 % (the sampling error of a 13 s window's σ
+    // is ≈ 2 %; the rest is the true motion the two robots differ in).
+    EXPECT_GT(sim_moving[k], moving[k] / 1.25);
+    EXPECT_LT(sim_moving[k], moving[k] * 1.25);
   }
 }
 

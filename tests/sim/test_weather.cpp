@@ -1,6 +1,6 @@
 // Weather: precipitation returns are near-range and scale with intensity; accumulation raises the ground
 // unevenly (open flat ground > dense canopy, roofs raised, banks along plowed garage roads, the cabin's slope
-// changes), deterministically.
+// changes), bends loaded branches down and lays snow lumps on them, deterministically.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -121,6 +121,33 @@ TEST(SimWeather, AccumulationIsUnevenAndChangesTheGarageArea) {
     max_change = std::max(max_change, (after_->surface.gradient(p) - before_->surface.gradient(p)).norm());
   }
   EXPECT_GT(max_change, 0.02);
+  // Snow load on the forest (§5.3 Trails): branches droop (the crown's clumps sink on average, the outer
+  // ones most), snow lumps lie on them, trunks and walls do not move.
+  ASSERT_EQ(after_->crowns.vertices.size(), before_->crowns.vertices.size());
+  double sink = 0, sink_outer = 0;
+  int n_outer = 0;
+  for (const Tree& t : before_->trees)
+    for (std::uint32_t q = t.crown_first; q < t.crown_first + t.crown_count; ++q)
+      for (std::uint32_t v : before_->crowns.triangles[q]) {
+        const double dz = before_->crowns.vertices[v].z() - after_->crowns.vertices[v].z();
+        sink += dz / static_cast<double>(before_->crowns.vertices.size());
+        if ((before_->crowns.vertices[v].head<2>().cast<double>() - t.position).norm() > 0.8 * t.crown_radius)
+          sink_outer += dz, ++n_outer;
+      }
+  ASSERT_GT(n_outer, 100);
+  std::printf("crown clumps sink %.3f m on average, %.3f m in the outer fifth; %zu snow lumps\n", sink,
+              sink_outer / n_outer, after_->crown_snow.size());
+  EXPECT_GT(sink, 0.05);
+  EXPECT_GT(sink_outer / n_outer, 2 * sink);
+  EXPECT_GT(after_->crown_snow.size(), before_->crowns.size() / 5);
+  EXPECT_EQ(after_->trunks.vertices, before_->trunks.vertices);
+  // Snow alone (run R9): no truck, blocks in place.
+  WeatherConfig snow_only;
+  snow_only.site_changes = false;
+  World r9(*before_);
+  apply_accumulation(r9, 4.0, snow_only);
+  EXPECT_EQ(r9.buildings.size(), before_->buildings.size());
+  for (size_t k = 0; k < before_->buildings.size(); ++k) EXPECT_EQ(r9.buildings[k].base, before_->buildings[k].base);
   // Deterministic.
   World again(*before_);
   apply_accumulation(again, 4.0, WeatherConfig{});

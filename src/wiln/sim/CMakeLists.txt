@@ -1,5 +1,7 @@
 # wiln_sim: the boreal-forest simulator (issue 5). Depends on wiln_core only, so it can judge the
 # localization and mapping modules without sharing their code. Ray casting: Intel Embree 3 (libembree-dev).
+# zlib: deflate and CRC-32 for the world's PNG top view (png.cpp).
 find_package(embree 3 REQUIRED)
+find_package(ZLIB REQUIRED)
 file(GLOB WILN_SIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-wiln_add_module(sim SOURCES ${WILN_SIM_SOURCES} DEPS wiln_core embree TBB::tbb)
+wiln_add_module(sim SOURCES ${WILN_SIM_SOURCES} DEPS wiln_core embree TBB::tbb ZLIB::ZLIB)

@@ -84,12 +84,14 @@ void generate_forest(World& w) {
   // Geometry: trunk prism + crown clumps (more clumps low in the cone, where the crown is widest).
   w.canopy = Grid(w.bare.origin(), 4.0, static_cast<int>((hi.x() - lo.x()) / 4.0) + 2,
                   static_cast<int>((hi.y() - lo.y()) / 4.0) + 2);
-  for (const Tree& t : w.trees) {
+  for (Tree& t : w.trees) {
     const Eigen::Vector3d base(t.position.x(), t.position.y(), t.base_z);
     add_cylinder(w.trunks, base, t.trunk_radius, t.height, 6);
     const double ch = t.height - t.crown_base, R = t.crown_radius;
     const double volume = M_PI * R * R * ch / 3.0;
     const int n = std::clamp(static_cast<int>(volume * 0.9), 20, 90);
+    t.crown_first = static_cast<std::uint32_t>(w.crowns.size());
+    t.crown_count = static_cast<std::uint32_t>(n);
     for (int k = 0; k < n; ++k) {
       const double f = 1.0 - std::cbrt(rng.uniform());  // height fraction, denser low
       const double rad = R * (1.0 - f) * std::sqrt(rng.uniform()), a = rng.uniform(0, 2 * M_PI);
@@ -130,6 +132,8 @@ void generate_forest(World& w) {
       }
     }
   }
+
+  w.shrub_triangles = w.undergrowth.size();
 
   // Swamp brush: rows of thin stems square to path B, every 3–6 m, out to 14 m each side of the trail.
   for (double arc = net.swamp_begin; arc < net.swamp_end; arc += rng.uniform(3, 6)) {

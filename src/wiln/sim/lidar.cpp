@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "wiln/core/error.hpp"
+#include "wiln/sim/movers.hpp"
 #include "wiln/sim/scene.hpp"
 
 namespace wiln::sim {
@@ -57,12 +58,16 @@ Lidar::Lidar(const LidarConfig& config, std::uint64_t seed, const Eigen::Matrix<
 }
 
 PointCloud Lidar::sweep(const Scene& scene, double t0, const std::function<Isometry3(double)>& base_pose,
-                        const Precipitation* weather) {
+                        const Precipitation* weather, const Movers* movers) {
   const int nb = beams();
   PointCloud cloud(static_cast<PointCloud::Index>(columns_) * nb);
-  auto& time = cloud.add_descriptor(descriptor::kTime, 1);
-  auto& ring = cloud.add_descriptor(descriptor::kRing, 1);
-  auto& inten = cloud.add_descriptor(descriptor::kIntensity, 1);
+  // Add every descriptor before taking references: adding one may reallocate the others (point_cloud.hpp).
+  cloud.add_descriptor(descriptor::kTime, 1);
+  cloud.add_descriptor(descriptor::kRing, 1);
+  cloud.add_descriptor(descriptor::kIntensity, 1);
+  auto& time = cloud.descriptor(descriptor::kTime);
+  auto& ring = cloud.descriptor(descriptor::kRing);
+  auto& inten = cloud.descriptor(descriptor::kIntensity);
   auto& pts = cloud.points();
   const double dt_col = period() / columns_;
   const bool precip = weather && weather->active();
@@ -70,11 +75,28 @@ PointCloud Lidar::sweep(const Scene& scene, double t0, const std::function<Isome
   Scene::Packet pk;
   int beam_of[16];
   float range_noise[16];
+  const bool moving = movers && !movers->empty();
+  std::vector<MoverBox> boxes, near;
   for (int c = 0; c < columns_; ++c) {
     const double t = c * dt_col;
+    // Movers' boxes every 8 columns (0.44 ms: a car at 5 m/s moves 2 mm), so that 20 movers cost little.
+    if (moving && c % 8 == 0) boxes = movers->boxes(t0 + t);
     const Isometry3 T = base_pose(t0 + t) * T_base_lidar_;
     const Eigen::Matrix3f R = T.linear().cast<float>();
     const Eigen::Vector3f o = T.translation().cast<float>();
+    if (moving) {
+      // A column's rays lie in one plane through the sensor (normal R·(−sin az, cos az, 0)) and point to the
+      // side of +R·(cos az, sin az, 0): only movers whose bounding sphere meets that half-plane can be hit.
+      const Eigen::Vector3f n = R * Eigen::Vector3f(-sin_az_[c], cos_az_[c], 0);
+      const Eigen::Vector3f fwd = R * Eigen::Vector3f(cos_az_[c], sin_az_[c], 0);
+      near.clear();
+      for (const MoverBox& b : boxes) {
+        const Eigen::Vector3f oc = b.base.cast<float>() + Eigen::Vector3f(0, 0, static_cast<float>(b.height / 2)) - o;
+        const auto radius = static_cast<float>(std::sqrt(b.half_length * b.half_length + b.half_width * b.half_width +
+                                                         b.height * b.height / 4)) + 0.01f;
+        if (std::abs(oc.dot(n)) <= radius && oc.dot(fwd) >= -radius) near.push_back(b);
+      }
+    }
     for (int b0 = 0; b0 < nb; b0 += 16) {
       pk.count = 0;
       for (int b = b0; b < std::min(nb, b0 + 16); ++b) {
@@ -91,6 +113,15 @@ PointCloud Lidar::sweep(const Scene& scene, double t0, const std::function<Isome
       }
       if (pk.count == 0) continue;
       scene.cast(pk, static_cast<float>(config_.min_range), static_cast<float>(config_.max_range));
+      if (!near.empty())
+        for (int k = 0; k < pk.count; ++k) {
+          float cosi = 1;
+          Material mat = Material::Vehicle;
+          const float rb = cast_boxes(near, o, Eigen::Vector3f(pk.dx[k], pk.dy[k], pk.dz[k]),
+                                      static_cast<float>(config_.min_range),
+                                      std::min(pk.range[k], static_cast<float>(config_.max_range)), &cosi, &mat);
+          if (rb < pk.range[k]) pk.range[k] = rb, pk.cos_incidence[k] = cosi, pk.material[k] = mat;
+        }
       for (int k = 0; k < pk.count; ++k) range_noise[k] = static_cast<float>(rng_.normal() * config_.range_noise);
       for (int k = 0; k < pk.count; ++k) {
         float r = pk.range[k], intensity = 0;

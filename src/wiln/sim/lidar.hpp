@@ -17,6 +17,7 @@
 namespace wiln::sim {
 
 class Scene;
+class Movers;
 
 class Lidar {
  public:
@@ -29,9 +30,10 @@ class Lidar {
   const Isometry3& extrinsic() const { return T_base_lidar_; }  // base_link → lidar
   const std::vector<double>& elevations() const { return elev_; }  // radians, sorted ascending (= ring order)
 
-  // One full sweep starting at t0. base_pose(t) = world ← base_link at time t.
+  // One full sweep starting at t0. base_pose(t) = world ← base_link at time t. `movers` (people, cars) are
+  // cast at each column's firing time, so they move within the sweep as they do in a real one.
   PointCloud sweep(const Scene& scene, double t0, const std::function<Isometry3(double)>& base_pose,
-                   const Precipitation* weather = nullptr);
+                   const Precipitation* weather = nullptr, const Movers* movers = nullptr);
 
   struct Stats {
     std::int64_t rays = 0, returns = 0, precipitation = 0, self_masked = 0;

@@ -68,6 +68,16 @@ void RunRecorder::write(const StepOutput& out) {
   for (const auto& g : out.gnss)
     gnss_csv_ << std::fixed << std::setprecision(3) << g.t << ',' << g.position.x() << ',' << g.position.y() << ','
               << g.position.z() << ',' << g.sigma << ',' << g.satellites << '\n', ++n_gnss_;
+  for (size_t k = 0; k < out.sweep_movers.size() && k < out.sweeps.size(); ++k)
+    for (size_t id = 0; id < out.sweep_movers[k].size(); ++id) {
+      if (!movers_csv_.is_open()) movers_csv_ = open(dir_ / "movers.csv", "stamp,id,kind,x,y,z,yaw,length,width,height");
+      const MoverBox& b = out.sweep_movers[k][id];
+      movers_csv_ << std::fixed << std::setprecision(6) << out.sweeps[k].stamp << ',' << id << ',' << b.kind
+                  << std::setprecision(3) << ',' << b.base.x() << ',' << b.base.y() << ',' << b.base.z() << ','
+                  << std::setprecision(4) << b.yaw << std::setprecision(3) << ',' << 2 * b.half_length << ','
+                  << 2 * b.half_width << ',' << b.height << '\n';
+      ++n_movers_;
+    }
   for (const auto& e : out.events)
     events_csv_ << std::fixed << std::setprecision(3) << e.t << ',' << e.kind << ",\"" << e.detail << "\"\n", ++n_events_;
 }
@@ -77,6 +87,7 @@ void RunRecorder::finish(const Simulator& sim, const std::map<std::string, std::
     f->flush();
     if (!*f) throw FileError::whole(dir_.string(), "write failed (disk full?)");
   }
+  if (movers_csv_.is_open() && !movers_csv_.flush()) throw FileError::whole(dir_.string(), "write failed (disk full?)");
   std::ostringstream m;
   m << std::setprecision(10);
   m << "# A wiln simulator run (docs/sim.md, \"Recording format\").\n";
@@ -102,6 +113,9 @@ void RunRecorder::finish(const Simulator& sim, const std::map<std::string, std::
     << ", track_width: " << sim.config().vehicle.track_width << "}\n"
     << "  gnss: {file: gnss.csv, rate_hz: " << sim.config().gnss.rate_hz << ", rows: " << n_gnss_ << "}\n"
     << "  events: {file: events.csv, rows: " << n_events_ << "}\n";
+  if (n_movers_ > 0)
+    m << "  movers: {file: movers.csv, columns: [stamp, id, kind, x, y, z, yaw, length, width, height], rows: " << n_movers_
+      << ", note: \"ground-truth boxes of people and cars at each sweep stamp; z = bottom, world frame\"}\n";
   m << "config:\n";
   std::istringstream cfg(to_yaml(sim.config()));
   for (std::string line; std::getline(cfg, line);) m << "  " << line << '\n';

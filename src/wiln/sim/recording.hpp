@@ -10,6 +10,7 @@
 //   wheels.csv          t,v_left,v_right                 (track speeds, m/s)
 //   gnss.csv            t,x,y,z,sigma,satellites         (world frame)
 //   events.csv          t,kind,detail                    (collisions = interventions)
+//   movers.csv          stamp,id,kind,x,y,z,yaw,length,width,height  (only with movers: boxes at each sweep stamp)
 // A ROS 1 bag writer comes with the ROS issue; this layout needs nothing but a CSV and PLY reader.
 #include <cstdint>
 #include <filesystem>
@@ -37,7 +38,9 @@ class RunRecorder {
   bool write_sweeps_;
   int stride_;
   std::ofstream sweeps_csv_, lidar_tum_, truth_tum_, imu_csv_, wheels_csv_, gnss_csv_, events_csv_;
+  std::ofstream movers_csv_;  // opened on the first mover row (runs without movers have no movers.csv)
   std::int64_t n_sweeps_ = 0, n_points_ = 0, n_imu_ = 0, n_wheels_ = 0, n_gnss_ = 0, n_truth_ = 0, n_events_ = 0;
+  std::int64_t n_movers_ = 0;
 };
 
 // "t x y z qx qy qz qw" (TUM trajectory format).

@@ -65,7 +65,7 @@ inline double hash01(std::uint64_t seed, std::int64_t i, std::int64_t j) {
 namespace stream {
 inline constexpr std::uint64_t kTerrain = 1, kPaths = 2, kForest = 3, kUndergrowth = 4, kStructures = 5,
                                kSnow = 6, kLidar = 10, kImu = 11, kWheels = 12, kGnss = 13, kVehicle = 14,
-                               kWeather = 15, kOperator = 16, kAccumulation = 17;
+                               kWeather = 15, kOperator = 16, kAccumulation = 17, kMovers = 18;
 }
 
 }  // namespace wiln::sim

@@ -22,9 +22,14 @@ ImuSample Imu::measure(double t, const Eigen::Vector3d& omega, const Eigen::Vect
   const Eigen::Vector3d nv = normal3(rng_), na = normal3(rng_), ng = normal3(rng_), ngv = normal3(rng_);
   ImuSample s;
   s.t = t;
-  s.gyro = omega + bg_ + c_.gyro_noise * ng + vib * c_.vibration_gyro * ngv;
-  s.accel = f + ba_ + c_.accel_noise * na +
-            vib * Eigen::Vector3d(c_.vibration_accel_xy * nv.x(), c_.vibration_accel_xy * nv.y(), c_.vibration_accel_z * nv.z());
+  // Per axis (borealtc: sideways rocking dominates the accelerometer, yaw rate vibrates least).
+  const auto axis = [](const std::vector<double>& v, int k) { return k < static_cast<int>(v.size()) ? v[k] : 0.0; };
+  s.gyro = omega + bg_ + c_.gyro_noise * ng;
+  s.accel = f + ba_ + c_.accel_noise * na;
+  for (int k = 0; k < 3; ++k) {
+    s.gyro[k] += vib * axis(c_.vibration_gyro, k) * ngv[k];
+    s.accel[k] += vib * axis(c_.vibration_accel, k) * nv[k];
+  }
   return s;
 }
 

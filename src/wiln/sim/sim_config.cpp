@@ -62,9 +62,8 @@ void visit(ImuConfig& c, V& v) {
   v.num("accel_bias_walk", c.accel_bias_walk, 0, 1);
   v.num("gyro_bias_init", c.gyro_bias_init, 0, 1);
   v.num("accel_bias_init", c.accel_bias_init, 0, 5);
-  v.num("vibration_gyro", c.vibration_gyro, 0, 5);
-  v.num("vibration_accel_xy", c.vibration_accel_xy, 0, 50);
-  v.num("vibration_accel_z", c.vibration_accel_z, 0, 50);
+  v.list("vibration_gyro", c.vibration_gyro);
+  v.list("vibration_accel", c.vibration_accel);
   v.num("vibration_speed", c.vibration_speed, 0.01, 20);
   v.num("gravity", c.gravity, 0, 20);
   v.str("extrinsic", c.extrinsic);
@@ -93,6 +92,11 @@ void visit(WeatherConfig& c, V& v) {
   v.num("accumulation_per_day", c.accumulation_per_day, 0, 2);
   v.num("plow_bank_per_day", c.plow_bank_per_day, 0, 2);
   v.num("cabin_drift_per_day", c.cabin_drift_per_day, 0, 2);
+  v.flag("site_changes", c.site_changes);
+  v.num("crown_snow_capacity", c.crown_snow_capacity, 0.001, 5);
+  v.num("branch_droop_deg", c.branch_droop_deg, 0, 80);
+  v.num("crown_snow_cover", c.crown_snow_cover, 0, 1);
+  v.num("shrub_flatten", c.shrub_flatten, 0, 1);
 }
 template <class V>
 void visit(OperatorConfig& c, V& v) {
@@ -103,6 +107,17 @@ void visit(OperatorConfig& c, V& v) {
   v.num("steering_noise", c.steering_noise, 0, 2);
   v.num("max_omega", c.max_omega, 0.05, 10);
   v.num("start_delay", c.start_delay, 0, 3600);
+}
+
+template <class V>
+void visit(MoversConfig& c, V& v) {
+  double n = c.count;
+  v.num("count", n, 0, 1000);
+  c.count = static_cast<int>(n);
+  v.num("car_fraction", c.car_fraction, 0, 1);
+  v.num("person_speed", c.person_speed, 0, 10);
+  v.num("car_speed", c.car_speed, 0, 40);
+  v.num("window", c.window, 1, 5000);
 }
 
 struct Reader {
@@ -154,6 +169,7 @@ SimConfig read_sim_config(config::Section s) {
   read_child(s, "gnss", c.gnss);
   read_child(s, "weather", c.weather);
   read_child(s, "operator", c.op);
+  read_child(s, "movers", c.movers);
   c.physics_dt = s.number("physics_dt", c.physics_dt, 1e-4, 0.1);
   c.real_time = s.flag("real_time", c.real_time);
   s.finish();
@@ -161,6 +177,11 @@ SimConfig read_sim_config(config::Section s) {
     throw ConfigError("config: '" + s.path() + ".lidar.elevations_deg' must hold 1 to 128 angles");
   if (c.world.tree_height_max < c.world.tree_height_min)
     throw ConfigError("config: '" + s.path() + ".world.tree_height_max' is below tree_height_min");
+  for (const auto* v : {&c.imu.vibration_gyro, &c.imu.vibration_accel}) {
+    bool ok = v->size() == 3;
+    for (double x : *v) ok = ok && x >= 0 && x <= 50;
+    if (!ok) throw ConfigError("config: '" + s.path() + ".imu.vibration_gyro' and 'vibration_accel' must be three values (x y z) in [0, 50]");
+  }
   parse_xyz_rpy(c.lidar.extrinsic);  // validates (throws wiln::Error)
   parse_xyz_rpy(c.imu.extrinsic);
   return c;
@@ -177,6 +198,7 @@ std::string to_yaml(const SimConfig& c) {
   write_child(o, "gnss", c.gnss);
   write_child(o, "weather", c.weather);
   write_child(o, "operator", c.op);
+  write_child(o, "movers", c.movers);
   o << "  physics_dt: " << c.physics_dt << "\n  real_time: " << (c.real_time ? "true" : "false") << "\n";
   return o.str();
 }

@@ -64,9 +64,12 @@ struct ImuConfig {
   double gyro_bias_walk = 2e-5;    // rad/s per √s
   double accel_bias_walk = 5e-4;   // m/s² per √s
   double gyro_bias_init = 0.002, accel_bias_init = 0.05;  // 1σ of the turn-on bias
-  // Vibration while driving on snow (1σ per sample at speed ≥ vibration_speed): borealtc SNOW moving,
-  // first-difference σ: gyro 0.013–0.032 rad/s, accel 1.1–3.5 m/s² (Husky at ≈ 0.2–0.5 m/s).
-  double vibration_gyro = 0.02, vibration_accel_xy = 2.0, vibration_accel_z = 1.2;
+  // Vibration while driving on snow, per IMU axis x/y/z (1σ per sample at speed ≥ vibration_speed),
+  // calibrated on borealtc SNOW imu_00.csv driving (t = 0.5–13.5 s, ≈ 0.2–0.5 m/s): first-difference σ
+  // gyro 0.0246 / 0.0162 / 0.0093 rad/s, accel 1.48 / 3.19 / 0.95 m/s², minus the white noise in quadrature
+  // (docs/sim.md, "Calibration"). The Husky rocks sideways (y) more than it pitches; yaw rate vibrates least.
+  std::vector<double> vibration_gyro = {0.024, 0.016, 0.009};
+  std::vector<double> vibration_accel = {1.5, 3.2, 0.95};
   double vibration_speed = 0.3;    // m/s at which vibration reaches full amplitude
   double gravity = 9.80665;
   std::string extrinsic = "0 0 0.4 0 0 0";  // base_link → imu
@@ -94,6 +97,17 @@ struct WeatherConfig {
   double accumulation_per_day = 0.05;  // fresh snow per day of snowfall on open flat ground, m
   double plow_bank_per_day = 0.12; // snowbank growth along plowed garage roads, m/day (§5.3)
   double cabin_drift_per_day = 0.15;   // wind drift on the cabin's lee slope, m/day (§5.3, Fig. 16)
+  // Snow load on conifers (§5.3 "Trails", §6.2 "deep woods"): crowns intercept the snow that does not reach
+  // the ground under them, up to a capacity (load = capacity · (1 − exp(−intercepted / capacity)),
+  // Hedstrom & Pomeroy 1998); loaded branches bend down about the trunk, snow lumps lie on them, and
+  // shrubs are pressed down towards the snow surface.
+  // Garage-area events that are not snowfall: a truck parked by the garage (run R14) and the concrete blocks
+  // moved (§6.5). On by default; off gives a world changed by snow alone (run R9, right after snowfall).
+  bool site_changes = true;
+  double crown_snow_capacity = 0.12;  // fresh snow a crown holds before it unloads, m (≈ 12 kg/m², spruce)
+  double branch_droop_deg = 25.0;     // downward rotation of a full-length branch at full load, degrees
+  double crown_snow_cover = 0.5;      // fraction of needle clumps carrying a visible snow lump at full load
+  double shrub_flatten = 0.6;         // fraction of a shrub's height above the snow lost at full load
 };
 
 struct OperatorConfig {
@@ -109,6 +123,15 @@ struct OperatorConfig {
   double start_delay = 2.0;
 };
 
+// People and cars moving during a run (movers.hpp), for judging the dynamic-point filter in closed loop.
+struct MoversConfig {
+  int count = 0;                   // 0 = none (default): the world is static during a run
+  double car_fraction = 0.3;       // share of cars (on path C's road); the rest are people on any path
+  double person_speed = 1.3;       // m/s, mean walking pace (±25 % per person)
+  double car_speed = 4.0;          // m/s, mean (±25 %): a slow forest road
+  double window = 60.0;            // m of path each mover goes back and forth over
+};
+
 struct SimConfig {
   WorldConfig world;
   LidarConfig lidar;
@@ -118,6 +141,7 @@ struct SimConfig {
   GnssConfig gnss;
   WeatherConfig weather;
   OperatorConfig op;
+  MoversConfig movers;
   double physics_dt = 0.01;        // s; the IMU rate divides it
   bool real_time = false;          // pace step() to the wall clock
 };

@@ -23,6 +23,7 @@ Simulator::Simulator(const World& world, const SimConfig& config, std::uint64_t 
       wheels_(config.wheels, seed),
       gnss_(config.gnss, seed),
       precip_(config.weather),
+      movers_(world, config.movers),
       T_base_imu_(parse_xyz_rpy(config.imu.extrinsic)) {
   const double k = 1.0 / (config.imu.rate_hz * config.physics_dt);
   if (std::abs(k - std::round(k)) > 1e-6 || k < 1)
@@ -110,8 +111,9 @@ void Simulator::physics_step(StepOutput& out) {
   while (t_ + 1e-9 >= next_sweep_ + period) {
     const double t0 = next_sweep_;
     out.sweeps.push_back(lidar_.sweep(*scene_, t0, [this](double t) { return poses_.at(t); },
-                                      precip_.active() ? &precip_ : nullptr));
+                                      precip_.active() ? &precip_ : nullptr, movers_.empty() ? nullptr : &movers_));
     out.sweep_poses.push_back(poses_.at(t0) * lidar_.extrinsic());
+    if (!movers_.empty()) out.sweep_movers.push_back(movers_.boxes(t0));
     next_sweep_ += period;
   }
 }

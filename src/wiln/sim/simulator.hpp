@@ -13,6 +13,7 @@
 
 #include "wiln/core/point_cloud.hpp"
 #include "wiln/sim/lidar.hpp"
+#include "wiln/sim/movers.hpp"
 #include "wiln/sim/scene.hpp"
 #include "wiln/sim/sensors.hpp"
 #include "wiln/sim/sim_config.hpp"
@@ -44,6 +45,8 @@ struct StepOutput {
   std::vector<GnssFix> gnss;
   std::vector<GroundTruth> truth;  // one per physics step
   std::vector<Event> events;
+  // Ground truth of the movers (config.movers) at each sweep's stamp; empty when there are none.
+  std::vector<std::vector<MoverBox>> sweep_movers;
 };
 
 class Simulator {
@@ -68,6 +71,9 @@ class Simulator {
   const SimConfig& config() const { return config_; }
   const std::shared_ptr<const Scene>& scene() const { return scene_; }
   int collisions() const { return collisions_; }
+  // People and cars moving during the run (config.movers; empty by default). Their boxes at time t are the
+  // ground truth a dynamic-point filter is judged against.
+  const Movers& movers() const { return movers_; }
   // Canopy hiding the sky around p (GNSS occlusion): mean crown cover within 16 m.
   double sky_occlusion(const Eigen::Vector2d& p) const;
 
@@ -82,6 +88,7 @@ class Simulator {
   WheelEncoders wheels_;
   Gnss gnss_;
   Precipitation precip_;
+  Movers movers_;
   Isometry3 T_base_imu_;
   PoseBuffer poses_{1.0};
   Isometry3 imu_prev_[2];  // IMU poses at the two previous physics steps (central differences)

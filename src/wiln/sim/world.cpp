@@ -169,6 +169,7 @@ std::uint64_t World::hash() const {
   f.mesh(undergrowth);
   f.mesh(railings);
   f.mesh(water);
+  if (!crown_snow.triangles.empty()) f.mesh(crown_snow);  // only after accumulation: teach-time hashes unchanged
   for (const Path* p : paths.all()) f.vec(p->points);
   for (const Building& b : buildings) {
     const double v[8] = {b.base.x(), b.base.y(), b.base.z(), b.length, b.width, b.height, b.yaw, b.roof_snow};
@@ -185,6 +186,7 @@ std::vector<std::pair<Material, TriangleMesh>> World::meshes() const {
   out.emplace_back(Material::Foliage, undergrowth);
   out.emplace_back(Material::Wall, railings);
   out.emplace_back(Material::Water, water);
+  out.emplace_back(Material::Snow, crown_snow);
   TriangleMesh walls, roofs, vehicles;
   for (const Building& b : buildings) building_meshes(b, b.material == Material::Vehicle ? vehicles : walls, roofs);
   out.emplace_back(Material::Wall, std::move(walls));

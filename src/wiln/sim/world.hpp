@@ -18,6 +18,9 @@ namespace wiln::sim {
 struct Tree {
   Eigen::Vector2d position;
   float base_z = 0, height = 0, trunk_radius = 0, crown_base = 0, crown_radius = 0;
+  // This tree's needle clumps in World::crowns: triangles [crown_first, crown_first + crown_count). Snow load
+  // (apply_accumulation) bends each tree's branches about its own trunk, so it must find them.
+  std::uint32_t crown_first = 0, crown_count = 0;
 };
 
 // A box building (walls) with an optional gable roof; open = posts only (the gazebo).
@@ -51,6 +54,8 @@ struct World {
   std::vector<Building> buildings;
   std::vector<Deck> decks;
   TriangleMesh trunks, crowns, undergrowth, railings, water;
+  std::size_t shrub_triangles = 0;  // undergrowth's first triangles are shrub clumps (the rest: swamp stems)
+  TriangleMesh crown_snow;          // snow lumps lying on loaded branches (empty at teach time, §5.3)
   std::vector<double> river_water_z;  // water level at each river centreline point
 
   // Surface the vehicle stands on at p (the snow surface, or a deck above it).

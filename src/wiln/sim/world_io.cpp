@@ -3,6 +3,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <fstream>
 #include <iomanip>
@@ -10,6 +11,7 @@
 
 #include "wiln/core/config.hpp"
 #include "wiln/core/error.hpp"
+#include "wiln/sim/png.hpp"
 
 namespace wiln::sim {
 
@@ -81,6 +83,8 @@ void save_world(const World& w, const std::filesystem::path& dir) {
        << ',' << b.height << ',' << b.roof_rise << ',' << b.yaw << ',' << (b.open ? 1 : 0) << '\n';
   write_text(dir / "buildings.csv", bc.str());
   write_text(dir / "world.svg", world_svg(w));
+  const Image img = world_image(w);
+  write_png(dir / "world.png", img.width, img.height, img.rgb);
 }
 
 World load_world(const std::filesystem::path& dir) {
@@ -170,6 +174,66 @@ std::string world_svg(const World& w, const std::vector<Eigen::Vector2d>& trajec
     << " m one way); seed " << w.seed << "</text>\n";
   s << "</g>\n</svg>\n";
   return s.str();
+}
+
+Image world_image(const World& w, double mpp, const std::vector<Eigen::Vector2d>& trajectory) {
+  const Eigen::Vector2d lo = w.bare.origin(), hi = w.bare.max_corner();
+  Image img;
+  img.width = std::max(1, static_cast<int>((hi.x() - lo.x()) / mpp));
+  img.height = std::max(1, static_cast<int>((hi.y() - lo.y()) / mpp));
+  img.rgb.assign(static_cast<std::size_t>(img.width) * img.height * 3, 0);
+  auto centre = [&](int i, int j) { return Eigen::Vector2d(lo.x() + (i + 0.5) * mpp, hi.y() - (j + 0.5) * mpp); };
+  auto blend = [&](int i, int j, const std::array<int, 3>& c, double a) {
+    if (i < 0 || j < 0 || i >= img.width || j >= img.height) return;
+    std::uint8_t* px = &img.rgb[(static_cast<std::size_t>(j) * img.width + i) * 3];
+    for (int k = 0; k < 3; ++k) px[k] = static_cast<std::uint8_t>(std::lround((1 - a) * px[k] + a * c[k]));
+  };
+  // A filled disc of radius r metres around p.
+  auto disc = [&](const Eigen::Vector2d& p, double r, const std::array<int, 3>& c, double a) {
+    const double fi = (p.x() - lo.x()) / mpp - 0.5, fj = (hi.y() - p.y()) / mpp - 0.5, rp = r / mpp;
+    for (int j = static_cast<int>(std::floor(fj - rp)); j <= static_cast<int>(std::ceil(fj + rp)); ++j)
+      for (int i = static_cast<int>(std::floor(fi - rp)); i <= static_cast<int>(std::ceil(fi + rp)); ++i)
+        if ((i - fi) * (i - fi) + (j - fj) * (j - fj) <= std::max(0.25, rp * rp)) blend(i, j, c, a);
+  };
+  // Terrain: the SVG's height palette, hill-shaded (light from the north-west) so slopes read at a glance.
+  float zmin = 1e9f, zmax = -1e9f;
+  for (float v : w.surface.values()) zmin = std::min(zmin, v), zmax = std::max(zmax, v);
+  for (int j = 0; j < img.height; ++j)
+    for (int i = 0; i < img.width; ++i) {
+      const Eigen::Vector2d p = centre(i, j);
+      const double f = (w.surface.sample(p) - zmin) / std::max(1e-6f, zmax - zmin);
+      const Eigen::Vector2d g = w.surface.gradient(p);
+      const double shade = std::clamp(1.0 + 1.5 * (-0.7 * g.x() + 0.7 * g.y()), 0.6, 1.25);
+      std::uint8_t* px = &img.rgb[(static_cast<std::size_t>(j) * img.width + i) * 3];
+      px[0] = static_cast<std::uint8_t>(std::clamp(shade * (120 + 110 * f), 0.0, 255.0));
+      px[1] = static_cast<std::uint8_t>(std::clamp(shade * (150 + 80 * f), 0.0, 255.0));
+      px[2] = static_cast<std::uint8_t>(std::clamp(shade * (120 + 120 * f), 0.0, 255.0));
+    }
+  for (const Tree& t : w.trees) disc(t.position, std::max(0.8f, t.crown_radius * 0.6f), {31, 77, 43}, 0.6);
+  const River& r = w.paths.river;
+  for (std::size_t k = 0; k + 1 < r.points.size(); ++k) {
+    const double len = (r.points[k + 1] - r.points[k]).norm();
+    for (double s = 0; s < len; s += mpp) disc(r.points[k] + s / len * (r.points[k + 1] - r.points[k]), r.width / 2, {58, 123, 213}, 1.0);
+  }
+  const std::array<int, 3> colours[3] = {{{214, 39, 40}}, {{255, 127, 14}}, {{148, 103, 189}}};
+  int k = 0;
+  for (const Path* p : w.paths.all()) {
+    for (double s = 0; s <= p->length(); s += mpp) disc(p->at(s), p->width_at(s) / 2, colours[k], 0.8);
+    ++k;
+  }
+  for (const Building& b : w.buildings) {
+    const Rect2 f = b.footprint();
+    const double R = std::hypot(f.half_length, f.half_width);
+    for (int j = static_cast<int>((hi.y() - f.centre.y() - R) / mpp); j <= static_cast<int>((hi.y() - f.centre.y() + R) / mpp); ++j)
+      for (int i = static_cast<int>((f.centre.x() - R - lo.x()) / mpp); i <= static_cast<int>((f.centre.x() + R - lo.x()) / mpp); ++i)
+        if (f.contains(centre(i, j))) blend(i, j, {85, 85, 85}, 1.0);
+  }
+  for (const auto& p : trajectory) disc(p, 0.5 * mpp, {0, 0, 0}, 1.0);
+  for (const Place& p : w.paths.places) {
+    disc(p.position, 4 * mpp, {255, 255, 255}, 1.0);
+    disc(p.position, 2 * mpp, {0, 0, 0}, 1.0);
+  }
+  return img;
 }
 
 }  // namespace wiln::sim
