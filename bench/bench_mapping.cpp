@@ -9,7 +9,8 @@
 //   ./build/bench/bench_mapping --benchmark_filter=Forest      (≈ 5–10 min: world, scene, 300 m warm-up)
 //   ./build/bench/bench_mapping --benchmark_filter=Memory10km  (≈ 3 min of CPU; WILN_BENCH_MEM_STEP=4 halves it)
 // Environment: WILN_BENCH_WARMUP (m of warm-up, default 300), WILN_BENCH_ITERS (measured sweeps, default 200),
-// WILN_BENCH_THREADS, WILN_BENCH_KM (default 10), WILN_BENCH_MEM_STEP (m between sweeps, default 2).
+// WILN_BENCH_THREADS, WILN_BENCH_KM (default 10), WILN_BENCH_MEM_STEP (m between sweeps, default 2), WILN_BENCH_AB
+// (1: alternate the current and the previous query paths sweep by sweep; old_* counters).
 #include <benchmark/benchmark.h>
 #include <tbb/global_control.h>
 
@@ -136,13 +137,36 @@ void BM_MapUpdateForest(benchmark::State& state) {
   double updated = 0, occluded = 0, searched = 0, no_beam = 0, short_beam = 0, inserted = 0, normals = 0, dirty = 0, nsearch = 0,
          removed = 0, in_range = 0, culled = 0, blocks = 0, scan_pts = 0;
   const double s0 = fm.s;
+  // WILN_BENCH_AB=1: odd sweeps run the query paths as they were before (mapping::detail::legacy_paths: no
+  // occupancy early-out in run_range, no own-voxel-first ρ check), even sweeps the current ones: old and new on
+  // neighbouring sweeps of the same run (same map, same load), reported as old_* counters; the other counters are
+  // the new sweeps only.
+  const bool ab = std::getenv("WILN_BENCH_AB") && std::atoi(std::getenv("WILN_BENCH_AB")) != 0;
+  std::vector<double> old_cpu, old_dyn, old_ins, old_nrm;
+  double old_normals = 0, old_inserted = 0, old_updated = 0, old_removed = 0, old_n = 0;
+  int sweep = 0;
   for (auto _ : state) {
     state.PauseTiming();
     const PointCloud scan = forest().sweep(fm.s);
     const Isometry3 T = forest().sensor_pose(fm.s);
     fm.s += kSweepStep;
+    const bool legacy = ab && (sweep++ % 2 == 1);
+    mapping::detail::legacy_paths = legacy;
     state.ResumeTiming();
     const MapUpdateStats st = mapper.update(scan, T);
+    mapping::detail::legacy_paths = false;
+    if (legacy) {
+      old_cpu.push_back(st.cpu_ms);
+      old_dyn.push_back(st.dynamic_ms);
+      old_ins.push_back(st.insert_ms);
+      old_nrm.push_back(st.normals_ms);
+      old_normals += static_cast<double>(st.normals);
+      old_inserted += static_cast<double>(st.inserted);
+      old_updated += static_cast<double>(st.dynamic.points_updated);
+      old_removed += static_cast<double>(st.removed);
+      ++old_n;
+      continue;
+    }
     total.push_back(st.total_ms);
     cpu.push_back(st.cpu_ms);
     updated += static_cast<double>(st.dynamic.points_updated);
@@ -191,6 +215,16 @@ void BM_MapUpdateForest(benchmark::State& state) {
   state.counters["blocks_culled_pct"] = blocks > 0 ? 100.0 * culled / blocks : 0;
   state.counters["local_points"] = static_cast<double>(mapper.local_points());
   state.counters["warmup_s"] = fm.warm_seconds;
+  if (old_n > 0) {
+    state.counters["old_median_cpu_ms"] = percentile(old_cpu, 0.5);
+    state.counters["old_dynamic_ms"] = percentile(old_dyn, 0.5);
+    state.counters["old_insert_ms"] = percentile(old_ins, 0.5);
+    state.counters["old_normals_ms"] = percentile(old_nrm, 0.5);
+    state.counters["old_normals"] = old_normals / old_n;
+    state.counters["old_inserted"] = old_inserted / old_n;
+    state.counters["old_map_updated"] = old_updated / old_n;
+    state.counters["old_removed"] = old_removed / old_n;
+  }
 }
 
 // ---- memory over a long drive --------------------------------------------------------------------------------

@@ -202,3 +202,30 @@ TEST(Insertion, PointsOfOneScanAreRhoApartToo) {
   EXPECT_GE(m.size(), 17);
   EXPECT_LE(m.size(), 21);
 }
+
+// The occupancy early-out of run_range: any_occupied(v0, v1) is true exactly when a voxel among v0 … v1 holds a
+// point, for ranges within one occupancy word and across two.
+TEST(LocalMap, AnyOccupiedMatchesBruteForce) {
+  WILN_SEEDED_RNG();
+  const int n = 10, voxels = n * n * n;
+  std::uniform_int_distribution<int> voxel(0, voxels - 1), len(0, 19);
+  for (int round = 0; round < 20; ++round) {
+    Block b;
+    std::vector<bool> occupied(static_cast<std::size_t>(voxels), false);
+    for (int i = 0; i < 60; ++i) {
+      MapPoint p;
+      p.voxel = static_cast<std::uint16_t>(voxel(rng));
+      occupied[p.voxel] = true;
+      b.points.push_back(p);
+    }
+    b.rebuild(n);
+    for (int q = 0; q < 2000; ++q) {
+      const int v0 = voxel(rng), v1 = std::min(voxels - 1, v0 + len(rng));
+      bool expected = false;
+      for (int v = v0; v <= v1; ++v) expected = expected || occupied[static_cast<std::size_t>(v)];
+      ASSERT_EQ(b.any_occupied(v0, v1), expected) << v0 << " … " << v1;
+      const auto [first, last] = b.run_range(v0, v1);
+      ASSERT_EQ(first < last, expected);
+    }
+  }
+}

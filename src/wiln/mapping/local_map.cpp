@@ -224,6 +224,18 @@ Block& LocalMap::block_for(Cell& cell, const Eigen::Vector3i& b) {
 bool LocalMap::any_within(const Eigen::Vector3f& p, float radius) const {
   const float r2 = radius * radius;
   const int n = g_.voxels_per_block;
+  if (!detail::legacy_paths) {
+    // Most scan points are rejected (≈ 95 % per forest sweep), and the close map point is most often in p's own
+    // voxel: look there first (the full search below visits it again only when this finds nothing).
+    const Eigen::Vector3i v = voxel_of(p);
+    const Eigen::Vector3i bi(floor_div(v.x(), n), floor_div(v.y(), n), floor_div(v.z(), n));
+    if (const Block* b = find_block(bi); b && b->indexed > 0) {
+      const Eigen::Vector3i l = v - bi * n;
+      const auto [first, last] = b->voxel_range((l.x() * n + l.y()) * n + l.z());
+      for (std::uint32_t i = first; i < last; ++i)
+        if ((b->points[i].position - p).squaredNorm() < r2 && !(b->points[i].flags & MapPoint::kRemoved)) return true;
+    }
+  }
   const Eigen::Vector3i vmin = voxel_of(p - Eigen::Vector3f::Constant(radius));
   const Eigen::Vector3i vmax = voxel_of(p + Eigen::Vector3f::Constant(radius));
   const Eigen::Vector3i bmin(floor_div(vmin.x(), n), floor_div(vmin.y(), n), floor_div(vmin.z(), n));

@@ -83,6 +83,13 @@ inline std::uint32_t popcount64(std::uint64_t x) {
   return static_cast<std::uint32_t>((x * 0x0101010101010101ULL) >> 56);
 }
 
+namespace detail {
+// Measurement only (bench_mapping with WILN_BENCH_AB=1 alternates it sweep by sweep): true selects the query code
+// as it was before the occupancy early-out of Block::run_range and the own-voxel-first ρ check, so that old and
+// new are compared on the same sweeps of the same run. Same results either way; set it only between updates.
+inline bool legacy_paths = false;
+}  // namespace detail
+
 struct Block {
   Eigen::Vector3i index = Eigen::Vector3i::Zero();  // global block coordinates
   struct Cell* cell = nullptr;                       // owner (stable: cells are held by pointer)
@@ -112,6 +119,10 @@ struct Block {
   // for fixed x, y), found by scanning the occupancy bits: empty voxels cost nothing. Points of those voxels
   // are contiguous (sorted by voxel).
   std::pair<std::uint32_t, std::uint32_t> run_range(int v0, int v1) const {
+    // No occupied voxel among v0 … v1 — most (x, y) columns of a query box around a thin or sparse surface —
+    // costs one or two word tests instead of two ranks (a software popcount each: the default target has no
+    // POPCNT). Not under detail::legacy_paths, to measure it.
+    if (!detail::legacy_paths && !any_occupied(v0, v1)) return {0, 0};
     // Rank of the first occupied voxel ≥ v0, and of the first > v1.
     auto rank_before = [&](int v) {  // occupied voxels with index < v
       const std::size_t w = static_cast<std::size_t>(v >> 6);
@@ -120,6 +131,13 @@ struct Block {
       return word_rank[w] + popcount64(bits);
     };
     return {voxel_start[rank_before(v0)], voxel_start[rank_before(v1 + 1)]};
+  }
+  // Whether a voxel among v0 … v1 (0 ≤ v0 ≤ v1 < voxels, v1 − v0 < 64) holds points.
+  bool any_occupied(int v0, int v1) const {
+    const std::size_t w0 = static_cast<std::size_t>(v0 >> 6), w1 = static_cast<std::size_t>(v1 >> 6);
+    const int b0 = v0 & 63, b1 = v1 & 63;
+    if (w0 == w1) return (occupancy[w0] >> b0) & (~std::uint64_t{0} >> (63 - (b1 - b0)));
+    return (occupancy[w0] >> b0) != 0 || (occupancy[w1] & (~std::uint64_t{0} >> (63 - b1))) != 0;
   }
   // Sorts by voxel, drops kRemoved points, rebuilds the index, the box and max_knn_radius.
   void rebuild(int voxels_per_block);
