@@ -43,6 +43,20 @@ else()
 endif()
 add_subdirectory(apps)
 
+# Installation: the `wiln` program, the shipped configuration, the core library's headers and static libraries,
+# and a CMake package so that other projects use `find_package(wiln)` and link wiln::wiln (or one module,
+# e.g. wiln::registration). The ROS adapters are not part of the package: they are this repository's nodes.
+include(CMakePackageConfigHelpers)
+install(TARGETS wiln_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY config/ DESTINATION ${CMAKE_INSTALL_DATADIR}/wiln/config FILES_MATCHING PATTERN "*.yaml")
+install(EXPORT wilnTargets NAMESPACE wiln:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/wiln)
+configure_package_config_file(cmake/wilnConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/wilnConfig.cmake
+                              INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/wiln)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/wilnConfigVersion.cmake
+                                 COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/wilnConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/wilnConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/wiln)
+
 if(WILN_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)

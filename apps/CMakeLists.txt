@@ -7,5 +7,6 @@ target_link_libraries(wiln_cli PRIVATE wiln CLI11::CLI11 wiln_options)
 # `wiln bag` (apps/wiln/cmd_bag.cpp) uses the ROS 1 bag adapter when it was built (ros/CMakeLists.txt).
 if(TARGET wiln_ros_bag)
   target_link_libraries(wiln_cli PRIVATE wiln_ros_bag)
-  set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/wiln/cmd_bag.cpp APPEND PROPERTY COMPILE_DEFINITIONS WILN_HAVE_ROS=1)
+  set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/wiln/cmd_bag.cpp ${CMAKE_CURRENT_SOURCE_DIR}/wiln/bag_replay.cpp
+               APPEND PROPERTY COMPILE_DEFINITIONS WILN_HAVE_ROS=1)
 endif()

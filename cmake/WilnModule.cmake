@@ -1,3 +1,5 @@
+include(GNUInstallDirs)
+
 # Shared compile settings for every wiln target.
 add_library(wiln_options INTERFACE)
 target_compile_options(wiln_options INTERFACE -Wall -Wextra -Wpedantic)
@@ -15,9 +17,13 @@ function(wiln_add_module name)
   cmake_parse_arguments(M "" "" "SOURCES;DEPS" ${ARGN})
   add_library(wiln_${name} STATIC ${M_SOURCES})
   add_library(wiln::${name} ALIAS wiln_${name})
-  target_include_directories(wiln_${name} PUBLIC ${PROJECT_SOURCE_DIR}/src)
-  target_link_libraries(wiln_${name} PUBLIC ${M_DEPS} PRIVATE wiln_options)
-  set_target_properties(wiln_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  target_include_directories(wiln_${name} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src>
+                                                $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  # wiln_options carries warnings and sanitizer flags: this build's business, not an installed user's.
+  target_link_libraries(wiln_${name} PUBLIC ${M_DEPS} PRIVATE $<BUILD_INTERFACE:wiln_options>)
+  set_target_properties(wiln_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME ${name})
+  # Installed as wiln::<name> through find_package(wiln) (cmake/wilnConfig.cmake.in).
+  install(TARGETS wiln_${name} EXPORT wilnTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 endfunction()
 
 # wiln_add_test(<name> SOURCES ... DEPS ... [LABELS ...]): one GoogleTest executable, tests discovered by CTest.

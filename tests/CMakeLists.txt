@@ -11,3 +11,8 @@ foreach(dir ${WILN_TEST_DIRS})
     add_subdirectory(${dir})
   endif()
 endforeach()
+
+# The installed package: `cmake --install`, then another project builds against it with find_package(wiln).
+add_test(NAME InstallAndFindPackage
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/check_install.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(InstallAndFindPackage PROPERTIES LABELS install TIMEOUT 600)

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <vector>
 #include <filesystem>
@@ -12,6 +13,9 @@
 #include <memory>
 
 #include "wiln/closed_loop/closed_loop.hpp"
+#include "wiln/closed_loop/recording_replay.hpp"
+#include "wiln/closed_loop/replay.hpp"
+#include "wiln/sim/drive.hpp"
 #include "wiln/sim/scene.hpp"
 #include "wiln/store/map_database.hpp"
 #include "wiln/teach_repeat/pipeline_config.hpp"
@@ -155,3 +159,67 @@ TEST(ClosedLoop, AWrongInitialPoseIsRefusedNotFollowed) {
       << s.interventions.front().cause;
   EXPECT_LT(s.distance_m, 0.5);  // it never drove off on a wrong pose
 }
+
+// Replays of recorded drives (issue 6 `--recording`, issue 7 `--bag`): the same pipeline fed from a simulator
+// recording on disk instead of the simulator in-process.
+namespace {
+
+// The sweeps of a replay whose two cross-track errors are known: the report's (estimated pose against the
+// taught path) and the physical one (true pose against the true taught path).
+std::vector<double> cross_track_disagreement(const analysis::RunSeries& series) {
+  std::vector<double> d;
+  for (const auto& r : series.records)
+    if (!std::isnan(r.cross_track) && !std::isnan(r.cross_track_true))
+      d.push_back(std::abs(r.cross_track - r.cross_track_true));
+  std::sort(d.begin(), d.end());
+  return d;
+}
+
+}  // namespace
+
+TEST(ClosedLoop, LocalizationReplayOfARecordedDriveMatchesTheTruth) {
+  auto& f = fixture();
+  // Another drive of the same road (other sensor noise, other operator steering), recorded to disk.
+  sim::DriveOptions d;
+  d.path = "C";
+  d.duration = 16;  // 2 s at rest, ≈ 15 m of road
+  d.seed = 5;
+  const fs::path rec = f.dir / "recorded_drive";
+  const auto drive = sim::run_drive(f.world, f.sim, d, rec);
+  ASSERT_GT(drive.sweeps, 150);
+
+  const auto manifest = closed_loop::read_recording_manifest(rec);
+  EXPECT_EQ(manifest.world_seed, f.world.seed);
+  closed_loop::ReplayOptions o;
+  o.db = f.db;
+  o.map_name = "C-short";
+  o.out = f.dir / "localize_replay";
+  closed_loop::Replay replay(closed_loop::ReplayMode::Localize,
+                             closed_loop::with_robot_geometry(f.pipeline, manifest.base_lidar, manifest.base_imu,
+                                                              manifest.track_width),
+                             o);
+  closed_loop::replay_recording(rec, replay);
+  const auto out = replay.finish();
+  const auto& c = replay.counts();
+  const auto& s = out.summary;
+  // Every sweep after the IMU's settle second is used (the last one through the prior's short extrapolation:
+  // the recording stops before the IMU sample that would cover its end); the goal may end the replay early.
+  EXPECT_EQ(c.sweeps_received, drive.sweeps);
+  EXPECT_EQ(c.dropped_uncovered, 0);
+  EXPECT_LE(c.dropped_before_start, 11);
+  EXPECT_GE(c.sweeps_processed + c.dropped_after_stop, drive.sweeps - 11);
+  EXPECT_TRUE(s.interventions.empty()) << s.interventions.front().cause;
+  // Localized in the map taught by another drive, against ground truth in the map's local frame.
+  EXPECT_LE(s.localization_error_median_m, 0.10);
+  EXPECT_LE(s.localization_error_max_m, 0.30);
+  // The offline cross-track error (what the report computed on its recorded runs) agrees with the physical one.
+  const auto dis = cross_track_disagreement(out.series);
+  ASSERT_GT(dis.size(), 100u);
+  std::printf("[ measured ] localization replay: %lld sweeps, localization error median %.3f max %.3f m, "
+              "cross-track median %.3f m, |estimated - true cross-track| median %.3f max %.3f m\n",
+              static_cast<long long>(c.sweeps_processed), s.localization_error_median_m, s.localization_error_max_m,
+              s.cross_track_median_m, dis[dis.size() / 2], dis.back());
+  EXPECT_LE(dis[dis.size() / 2], 0.10);
+  EXPECT_TRUE(fs::exists(f.dir / "localize_replay" / "summary.json"));
+}
+// (Teaching from a recording, with its stored truth, is tested end to end in tests/cli/test_cli_replay.cpp.)

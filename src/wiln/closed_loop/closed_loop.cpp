@@ -1,4 +1,7 @@
 #include "wiln/closed_loop/closed_loop.hpp"
+#include "wiln/closed_loop/recording_replay.hpp"
+#include "wiln/closed_loop/run_support.hpp"
+#include "wiln/closed_loop/truth_buffer.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -19,6 +22,11 @@
 
 namespace wiln::closed_loop {
 
+using detail::finish_run;
+using detail::pose_distance;
+using detail::reversed_truth;
+using detail::sweep_row;
+
 namespace {
 
 constexpr double kControlDt = 0.05;  // commands at 20 Hz (issue 6: ≥ 10 Hz)
@@ -38,30 +46,6 @@ void feed(Session& session, const sim::StepOutput& out) {
   while (w < out.wheels.size()) session.add_wheels(to_prior(out.wheels[w++]));
 }
 
-// Ground truth at any time of the run (physics steps are 10 ms apart: linear interpolation).
-class TruthBuffer {
- public:
-  void add(const std::vector<sim::GroundTruth>& g) {
-    for (const auto& s : g) poses_.push_back({s.t, s.pose});
-  }
-  Isometry3 at(double t) const {
-    if (poses_.empty()) throw Error("closed loop: no ground truth yet");
-    auto it = std::lower_bound(poses_.begin(), poses_.end(), t, [](const auto& p, double v) { return p.first < v; });
-    if (it == poses_.begin()) return it->second;
-    if (it == poses_.end()) return poses_.back().second;
-    const auto& [t1, T1] = *it;
-    const auto& [t0, T0] = *(it - 1);
-    const double a = t1 > t0 ? (t - t0) / (t1 - t0) : 0.0;
-    Isometry3 T = Isometry3::Identity();
-    T.translation() = (1 - a) * T0.translation() + a * T1.translation();
-    T.linear() = Eigen::Quaterniond(T0.rotation()).slerp(a, Eigen::Quaterniond(T1.rotation())).toRotationMatrix();
-    return T;
-  }
-
- private:
-  std::vector<std::pair<double, Isometry3>> poses_;
-};
-
 sim::World prepared_world(const sim::World& base, double days_after, const sim::SimConfig& sim) {
   sim::World w = base;
   if (days_after > 0) sim::apply_accumulation(w, days_after, sim.weather);
@@ -69,11 +53,8 @@ sim::World prepared_world(const sim::World& base, double days_after, const sim::
 }
 
 // The pipeline must use the robot's real extrinsics and geometry.
-teach_repeat::PipelineConfig with_sim_extrinsics(teach_repeat::PipelineConfig p, const sim::Simulator& s) {
-  p.localizer.prior.robot_to_lidar = s.lidar().extrinsic();
-  p.localizer.prior.integrator.robot_to_imu = s.imu_extrinsic();
-  p.localizer.prior.integrator.odometry.track_width = s.config().vehicle.track_width;
-  return p;
+teach_repeat::PipelineConfig with_sim_extrinsics(const teach_repeat::PipelineConfig& p, const sim::Simulator& s) {
+  return with_robot_geometry(p, s.lidar().extrinsic(), s.imu_extrinsic(), s.config().vehicle.track_width);
 }
 
 std::string weather_name(const sim::SimConfig& sim, double days) {
@@ -81,40 +62,6 @@ std::string weather_name(const sim::SimConfig& sim, double days) {
   o << sim.weather.precipitation;
   if (days > 0) o << ", " << days << " days of accumulation";
   return o.str();
-}
-
-double pose_distance(const Isometry3& a, const Isometry3& b) { return (a.translation() - b.translation()).norm(); }
-
-analysis::SweepRecord sweep_row(const teach_repeat::SweepRecord& rec, double t, double distance) {
-  analysis::SweepRecord row;
-  row.t = t;
-  row.distance = distance;
-  row.accepted = rec.localization.accepted ? 1 : 0;
-  if (rec.localization.icp.iterations > 0) {
-    row.icp_iterations = rec.localization.icp.iterations;
-    row.icp_residual = rec.localization.icp.residual;
-    row.icp_overlap = rec.localization.icp.overlap;
-  }
-  row.processing_ms = rec.processing_ms;
-  row.map_update_ms = rec.map_update_ms;
-  row.local_map_points = static_cast<double>(rec.local_map_points);
-  return row;
-}
-
-RunOutcome finish_run(const analysis::RunSeries& series, const std::filesystem::path& out, const std::string& map,
-                      std::chrono::steady_clock::time_point wall0) {
-  RunOutcome outcome;
-  outcome.summary = series.summary();
-  outcome.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-  outcome.map_name = map;
-  outcome.folder = out;
-  if (!out.empty()) {
-    std::filesystem::create_directories(out);
-    analysis::write_series_csv(out / "sweeps.csv", series);
-    analysis::write_summary_json(out / "summary.json", outcome.summary);
-  }
-  outcome.series = series;
-  return outcome;
 }
 
 }  // namespace
@@ -164,7 +111,7 @@ RunOutcome run_teach(const sim::World& base, const sim::SimConfig& sim_config,
       cmd = op.command(v.x, v.y, v.yaw, kControlDt);
     }
     sim::StepOutput out = simulator.step(kControlDt, cmd);
-    truth.add(out.truth);
+    truth.add_all(out.truth);
     feed(teach, out);
     if (!teach.started() && simulator.time() >= kSettle && teach.prior_ready()) {
       const double t0 = teach.prior_newest();
@@ -206,15 +153,6 @@ RunOutcome run_teach(const sim::World& base, const sim::SimConfig& sim_config,
 namespace wiln::closed_loop {
 
 namespace {
-
-// A reference trajectory followed from its end: the same transformation ReferencePath::reversed() applies
-// (reverse order, each pose turned by π about its own z axis), so index i of both stays the same instant.
-ReferenceTrajectory reversed_truth(const ReferenceTrajectory& truth) {
-  ReferenceTrajectory out(truth.rbegin(), truth.rend());
-  const Eigen::Matrix3d turn = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  for (auto& p : out) p.pose.linear() = p.pose.linear() * turn;
-  return out;
-}
 
 Isometry3 planar_perturbed(const Isometry3& T, sim::Rng& rng, double sigma_xy, double sigma_yaw) {
   Isometry3 out = T;
@@ -289,7 +227,7 @@ RunOutcome run_repeat(const sim::World& base, const sim::SimConfig& sim_config,
       cmd = {out.command.v, out.command.omega};
     }
     sim::StepOutput out = simulator.step(kControlDt, cmd);
-    truth.add(out.truth);
+    truth.add_all(out.truth);
     feed(repeat, out);
     const Isometry3 true_pose = truth.at(simulator.time());
     const auto tp = control::planar(true_pose);

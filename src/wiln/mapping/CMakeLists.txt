@@ -7,4 +7,4 @@ if(NOT TARGET wiln_store)
   list(FILTER WILN_MAPPING_SOURCES EXCLUDE REGEX "(database_cell_storage|offline)\\.cpp$")
 endif()
 wiln_add_module(mapping SOURCES ${WILN_MAPPING_SOURCES}
-  DEPS wiln_core wiln_registration $<TARGET_NAME_IF_EXISTS:wiln_store> Threads::Threads TBB::tbb)
+  DEPS wiln_core wiln_registration wiln_store Threads::Threads TBB::tbb)

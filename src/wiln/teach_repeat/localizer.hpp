@@ -62,6 +62,8 @@ class Localizer {
   // Sensor streams, in time order per stream (wheels before the IMU sample that should use them).
   void add_imu(const prior::ImuSample& s) { integrator_.add_imu(s); }
   void add_wheels(const prior::WheelSample& w) { integrator_.add_wheels(w); }
+  // Recorded wheel odometry that gives a body twist (nav_msgs/Odometry) instead of track speeds.
+  void add_body_velocity(const prior::BodyVelocity& v) { integrator_.add_body_velocity(v); }
   bool prior_ready() const { return !integrator_.trajectory().empty(); }
   double prior_newest() const;
 

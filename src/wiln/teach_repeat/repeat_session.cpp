@@ -66,6 +66,7 @@ RepeatSession::~RepeatSession() = default;
 const control::ReferencePath& RepeatSession::path() const { return s_->controller.path(); }
 void RepeatSession::add_imu(const prior::ImuSample& s) { s_->localizer.add_imu(s); }
 void RepeatSession::add_wheels(const prior::WheelSample& w) { s_->localizer.add_wheels(w); }
+void RepeatSession::add_body_velocity(const prior::BodyVelocity& v) { s_->localizer.add_body_velocity(v); }
 bool RepeatSession::prior_ready() const { return s_->localizer.prior_ready(); }
 double RepeatSession::prior_newest() const { return s_->localizer.prior_newest(); }
 RepeatState RepeatSession::state() const { return s_->state; }

@@ -45,6 +45,7 @@ class RepeatSession {
   const control::ReferencePath& path() const;
   void add_imu(const prior::ImuSample& s);
   void add_wheels(const prior::WheelSample& w);
+  void add_body_velocity(const prior::BodyVelocity& v);  // wheel odometry as a twist (recordings, bags)
   bool prior_ready() const;
   double prior_newest() const;
 

@@ -92,11 +92,13 @@ TeachSession::~TeachSession() {
 
 void TeachSession::add_imu(const prior::ImuSample& s) { s_->localizer.add_imu(s); }
 void TeachSession::add_wheels(const prior::WheelSample& w) { s_->localizer.add_wheels(w); }
+void TeachSession::add_body_velocity(const prior::BodyVelocity& v) { s_->localizer.add_body_velocity(v); }
 bool TeachSession::prior_ready() const { return s_->localizer.prior_ready(); }
 double TeachSession::prior_newest() const { return s_->localizer.prior_newest(); }
 void TeachSession::start(const Isometry3& map_robot, double t) { s_->localizer.initialize(map_robot, t); }
 bool TeachSession::started() const { return s_->localizer.initialized(); }
 Isometry3 TeachSession::robot_pose(double t) const { return s_->localizer.robot_pose(t); }
+std::shared_ptr<const registration::Reference> TeachSession::local_reference() const { return s_->mapper.reference(); }
 const ReferenceTrajectory& TeachSession::path_so_far() const { return s_->recorder.committed(); }
 std::int64_t TeachSession::sweeps() const { return s_->sweeps; }
 std::int64_t TeachSession::rejected_sweeps() const { return s_->rejected; }

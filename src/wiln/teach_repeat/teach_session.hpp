@@ -12,6 +12,7 @@
 #include "wiln/core/point_cloud.hpp"
 #include "wiln/core/reference_path.hpp"
 #include "wiln/prior/samples.hpp"
+#include "wiln/registration/icp.hpp"
 #include "wiln/store/map_database.hpp"
 #include "wiln/teach_repeat/pipeline_config.hpp"
 #include "wiln/teach_repeat/local_map_source.hpp"
@@ -30,6 +31,7 @@ class TeachSession {
 
   void add_imu(const prior::ImuSample& s);
   void add_wheels(const prior::WheelSample& w);
+  void add_body_velocity(const prior::BodyVelocity& v);  // wheel odometry as a twist (recordings, bags)
   bool prior_ready() const;
   double prior_newest() const;
   // The robot's map pose at t (the map frame 𝒢 is the robot frame at the start by convention: identity).
@@ -44,6 +46,9 @@ class TeachSession {
   using ExtraTrajectories =
       std::function<std::vector<std::pair<std::string, ReferenceTrajectory>>(const ReferenceTrajectory&)>;
   ReferenceTrajectory finish(const ExtraTrajectories& extra = {});
+  // The newest ICP reference snapshot of the local map (null before the first sweep): what a ROS node publishes
+  // as its local map.
+  std::shared_ptr<const registration::Reference> local_reference() const;
   // Path so far (decided poses).
   const ReferenceTrajectory& path_so_far() const;
   std::int64_t sweeps() const;

@@ -1,0 +1,252 @@
+#include "wiln/closed_loop/replay.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <deque>
+
+#include "wiln/closed_loop/run_support.hpp"
+#include "wiln/closed_loop/truth_buffer.hpp"
+#include "wiln/control/reference_path.hpp"
+#include "wiln/core/error.hpp"
+#include "wiln/teach_repeat/repeat_session.hpp"
+#include "wiln/teach_repeat/teach_session.hpp"
+
+namespace wiln::closed_loop {
+
+using detail::pose_distance;
+
+namespace {
+
+// The instant a sweep's last point was taken: the prior must reach it before the sweep can be deskewed.
+// Per-point times are seconds relative to the stamp (the recordings' and bag converter's convention); a cloud
+// without them, or with values that are not a sweep's offsets, waits only for its stamp.
+double sweep_end(const PointCloud& sweep) {
+  if (!sweep.has(descriptor::kTime) || sweep.empty()) return sweep.stamp;
+  const float m = sweep.descriptor(descriptor::kTime).maxCoeff();
+  return std::isfinite(m) && m >= 0 && m < 1.0f ? sweep.stamp + m : sweep.stamp;
+}
+
+constexpr double kEndExtrapolation = 0.05;  // s
+
+}  // namespace
+
+struct Replay::State {
+  ReplayMode mode;
+  ReplayOptions o;
+  std::unique_ptr<teach_repeat::TeachSession> teach;
+  std::unique_ptr<teach_repeat::RepeatSession> repeat;
+  ReplayCounts counts;
+  analysis::RunSeries series;
+  std::chrono::steady_clock::time_point wall0 = std::chrono::steady_clock::now();
+
+  std::deque<PointCloud> pending;
+  std::optional<double> first_imu;
+  bool started = false, stopped = false, finished = false;
+  std::optional<Eigen::Vector3d> last_position;
+  double distance = 0;
+
+  TruthBuffer truth;
+  Isometry3 world_map = Isometry3::Identity();  // teach: the world pose of 𝒢 (the robot at the start)
+  ReferenceTrajectory truth_path;               // localize: the teach's true path, when the map has one
+  std::optional<control::ReferencePath> true_path;
+  std::optional<control::Projection> true_proj;
+
+  double prior_newest() const { return teach ? teach->prior_newest() : repeat->prior_newest(); }
+  bool prior_ready() const { return teach ? teach->prior_ready() : repeat->prior_ready(); }
+
+  void step_distance(const Isometry3& map_robot) {
+    const Eigen::Vector3d p = map_robot.translation();
+    if (last_position) distance += (p - *last_position).norm();
+    last_position = p;
+  }
+
+  // Processes every waiting sweep the prior (and, when ground truth is streamed, the truth) covers.
+  void drain(bool at_end) {
+    while (!pending.empty()) {
+      const double end = sweep_end(pending.front());
+      // At the end of the recording the last sweep outlives the last IMU sample by up to one IMU period: the
+      // prior extrapolates that far (prior::TrajectoryBufferOptions::max_extrapolation, 0.1 s by default).
+      const double slack = at_end ? kEndExtrapolation : 0.0;
+      const bool covered = prior_ready() && prior_newest() >= end - slack;
+      const bool truth_covered = truth.empty() || truth.newest() >= end || at_end;
+      if (!covered) {
+        if (!at_end && pending.size() <= o.max_pending_sweeps) return;
+        ++counts.dropped_uncovered;
+        pending.pop_front();
+        continue;
+      }
+      if (!truth_covered && pending.size() <= o.max_pending_sweeps) return;  // truth that ended is not waited for
+      PointCloud sweep = std::move(pending.front());
+      pending.pop_front();
+      process(std::move(sweep));
+    }
+  }
+
+  void process(PointCloud sweep) {
+    if (stopped) {
+      ++counts.dropped_after_stop;
+      return;
+    }
+    if (sweep.empty()) {
+      ++counts.dropped_empty;
+      return;
+    }
+    if (!started) {
+      if (!first_imu || sweep.stamp < *first_imu + o.settle) {
+        ++counts.dropped_before_start;
+        return;
+      }
+      start(sweep.stamp);
+    }
+    ++counts.sweeps_processed;
+    if (teach) process_teach(std::move(sweep));
+    else process_localize(std::move(sweep));
+  }
+
+  void start(double t0) {
+    started = true;
+    if (teach) {
+      if (!truth.empty()) world_map = truth.at(t0);
+      teach->start(Isometry3::Identity(), t0);
+    } else {
+      const auto& path = repeat->path();
+      repeat->give_pose(o.initial_pose ? *o.initial_pose : path.trajectory().front().pose, t0);
+    }
+  }
+
+  void process_teach(PointCloud sweep) {
+    auto rec = teach->process_sweep(std::move(sweep));
+    const double t = rec.localization.t;
+    step_distance(rec.localization.map_robot);
+    analysis::SweepRecord row = detail::sweep_row(rec, t, distance);
+    if (!truth.empty())
+      row.localization_error = pose_distance(rec.localization.map_robot, world_map.inverse() * truth.at(t));
+    series.add(row);
+  }
+
+  void process_localize(PointCloud sweep) {
+    auto rec = repeat->process_sweep(std::move(sweep));
+    const double t = rec.localization.t;
+    step_distance(rec.localization.map_robot);
+    repeat->command(t);  // the projection and errors at the new pose; the command itself goes nowhere
+    const auto& ctl = repeat->last_control();
+    analysis::SweepRecord row = detail::sweep_row(rec, t, distance);
+    const auto state = repeat->state();
+    if (state == teach_repeat::RepeatState::Following || state == teach_repeat::RepeatState::GoalReached) {
+      row.cross_track = ctl.diagnostics.cross_track;
+      row.heading_error = ctl.diagnostics.theta_e;
+    }
+    if (true_path && !truth.empty()) {
+      const Isometry3 world_robot = truth.at(t);
+      const auto tp = control::planar(world_robot);
+      true_proj = true_proj ? true_path->project_local(tp, *true_proj, 3.0, 1.0) : true_path->project_global(tp, 0.5);
+      row.cross_track_true = true_proj->cross_track;
+      // The map's local frame at reference pose i (closed_loop.hpp): where the teach believed that place was.
+      const std::size_t i = std::min(ctl.diagnostics.index, truth_path.size() - 1);
+      const Isometry3 map_world = repeat->path().trajectory()[i].pose * truth_path[i].pose.inverse();
+      row.localization_error = pose_distance(rec.localization.map_robot, map_world * world_robot);
+    }
+    series.add(row);
+    for (const auto& e : repeat->take_events()) {
+      if (e.kind == "goal") stopped = true;
+      if (e.kind != "refused" && e.kind != "intervention") continue;
+      series.add_intervention(e.kind == "refused" ? "initialization refused: " + e.cause : e.cause, distance);
+      if (static_cast<int>(series.interventions.size()) >= o.max_interventions) {
+        stopped = true;
+        break;
+      }
+      // No operator can put a recorded robot back: the pipeline gets its own dead-reckoned pose again.
+      const auto pose = repeat->robot_pose(t);
+      repeat->give_pose(pose ? *pose : rec.localization.map_robot, t);
+    }
+  }
+};
+
+Replay::Replay(ReplayMode mode, const teach_repeat::PipelineConfig& pipeline, const ReplayOptions& options)
+    : s_(std::make_unique<State>()) {
+  s_->mode = mode;
+  s_->o = options;
+  if (options.db.empty()) throw Error("replay: no map database given");
+  if (options.map_name.empty()) throw Error("replay: no map name given");
+  if (!(options.settle >= 0)) throw Error("replay: settle time must be ≥ 0");
+  if (options.max_interventions < 1) throw Error("replay: max_interventions must be ≥ 1");
+  if (mode == ReplayMode::Teach) {
+    s_->teach = std::make_unique<teach_repeat::TeachSession>(pipeline, options.db, options.map_name, options.metadata,
+                                                             options.replace);
+  } else {
+    {
+      store::MapDatabase db(options.db, store::MapDatabase::Access::ReadOnly);
+      const auto names = db.trajectories(options.map_name);
+      if (std::find(names.begin(), names.end(), kTruthTrajectory) != names.end())
+        s_->truth_path = db.read_trajectory(options.map_name, kTruthTrajectory);
+    }
+    s_->repeat = std::make_unique<teach_repeat::RepeatSession>(pipeline, options.db, options.map_name, options.from_end);
+    if (!s_->truth_path.empty()) {
+      if (options.from_end) s_->truth_path = detail::reversed_truth(s_->truth_path);
+      if (s_->truth_path.size() != s_->repeat->path().trajectory().size())
+        throw Error("replay: map '" + options.map_name + "': its ground-truth trajectory does not match its path");
+      s_->true_path.emplace(s_->truth_path);
+    }
+  }
+  s_->series.run_id = options.run_id.empty() ? (mode == ReplayMode::Teach ? "teach " : "localize ") + options.map_name
+                                             : options.run_id;
+  s_->series.path = options.path_label.empty() ? options.map_name : options.path_label;
+  s_->series.condition = options.condition.empty() ? "recorded" : options.condition;
+}
+
+Replay::~Replay() = default;
+
+void Replay::add_imu(const prior::ImuSample& s) {
+  if (!s_->first_imu) s_->first_imu = s.t;
+  if (s_->teach) s_->teach->add_imu(s);
+  else s_->repeat->add_imu(s);
+  if (!s_->pending.empty()) s_->drain(false);
+}
+
+void Replay::add_wheels(const prior::WheelSample& w) {
+  if (s_->teach) s_->teach->add_wheels(w);
+  else s_->repeat->add_wheels(w);
+}
+
+void Replay::add_body_velocity(const prior::BodyVelocity& v) {
+  if (s_->teach) s_->teach->add_body_velocity(v);
+  else s_->repeat->add_body_velocity(v);
+}
+
+void Replay::add_truth(double t, const Isometry3& world_robot) {
+  s_->truth.add(t, world_robot);
+  if (!s_->pending.empty()) s_->drain(false);
+}
+
+void Replay::add_sweep(PointCloud sweep) {
+  if (s_->finished) throw Error("replay: add_sweep after finish()");
+  ++s_->counts.sweeps_received;
+  s_->pending.push_back(std::move(sweep));
+  s_->drain(false);
+}
+
+RunOutcome Replay::finish() {
+  if (s_->finished) throw Error("replay: finish() called twice");
+  s_->drain(true);
+  s_->finished = true;
+  if (s_->teach) {
+    const bool truth = !s_->truth.empty();
+    s_->teach->finish([&](const ReferenceTrajectory& x_ref) {
+      std::vector<std::pair<std::string, ReferenceTrajectory>> extra;
+      if (!truth) return extra;
+      ReferenceTrajectory gt = x_ref;
+      for (auto& p : gt) p.pose = s_->truth.at(p.t);
+      extra.emplace_back(kTruthTrajectory, std::move(gt));
+      return extra;
+    });
+    s_->series.completed = s_->counts.sweeps_processed > 0;
+  } else {
+    s_->series.completed = s_->repeat->state() == teach_repeat::RepeatState::GoalReached;
+  }
+  return detail::finish_run(s_->series, s_->o.out, s_->o.map_name, s_->wall0);
+}
+
+const ReplayCounts& Replay::counts() const { return s_->counts; }
+
+}  // namespace wiln::closed_loop

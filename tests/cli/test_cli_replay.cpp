@@ -1,0 +1,160 @@
+// `wiln teach --recording|--bag` and `wiln localize --recording|--bag` end to end (issues 6 and 7): a short
+// simulated drive recorded to disk taught into a map, a second drive localized against it, the same drive as a
+// ROS 1 bag giving the same answer, and bad input refused with a message naming it.
+#include <gtest/gtest.h>
+
+#include <yaml-cpp/yaml.h>
+
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <string>
+
+#include "cli_run.hpp"
+
+namespace fs = std::filesystem;
+using wiln::test::has;
+
+namespace {
+
+wiln::test::CliOutput wiln_run(const std::string& args) { return wiln::test::run_cli(WILN_BINARY, args); }
+
+// One world, a 6 s teach drive and a 6 s repeat drive of path C (2 s at rest each), the teach replayed into a map.
+struct Runs {
+  fs::path dir;
+  wiln::test::CliOutput teach;
+  Runs() {
+    dir = fs::temp_directory_path() / ("wiln_cli_replay_" + std::to_string(::getpid()));
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    const std::string d = dir.string();
+    auto ok = [](const wiln::test::CliOutput& o) {
+      if (o.status != 0) throw std::runtime_error(o.text);
+    };
+    ok(wiln_run("sim world --seed 3 --out " + d + "/w"));
+    ok(wiln_run("sim drive --world " + d + "/w --path C --duration 6 --seed 1 --out " + d + "/teach_rec"));
+    ok(wiln_run("sim drive --world " + d + "/w --path C --duration 6 --seed 5 --out " + d + "/repeat_rec"));
+    teach = wiln_run("teach --recording " + d + "/teach_rec --db " + d + "/maps.db --out " + d + "/teach_run");
+  }
+  ~Runs() {
+    std::error_code ec;
+    fs::remove_all(dir, ec);
+  }
+  std::string p(const std::string& name) const { return (dir / name).string(); }
+};
+
+Runs& runs() {
+  static Runs r;
+  return r;
+}
+
+double summary_value(const fs::path& summary, const std::string& key) {
+  return YAML::LoadFile(summary.string())[key].as<double>();
+}
+
+}  // namespace
+
+TEST(CliReplay, TeachFromARecordingStoresTheMapThePathAndItsTruth) {
+  auto& r = runs();
+  ASSERT_EQ(r.teach.status, 0) << r.teach.text;
+  EXPECT_TRUE(has(r.teach, "teach 'C': completed")) << r.teach.text;
+  const auto info = wiln_run("map info " + r.p("maps.db"));
+  EXPECT_TRUE(has(info, "trajectory 'path':")) << info.text;
+  EXPECT_TRUE(has(info, "trajectory 'path.truth':")) << info.text;
+  // The stored truth is the recorded ground truth at the path's instants: same pose count, same length.
+  std::smatch p, t;
+  ASSERT_TRUE(std::regex_search(info.text, p, std::regex("'path': ([0-9]+) poses, ([0-9.]+) m"))) << info.text;
+  ASSERT_TRUE(std::regex_search(info.text, t, std::regex("'path.truth': ([0-9]+) poses, ([0-9.]+) m"))) << info.text;
+  EXPECT_EQ(p[1].str(), t[1].str());
+  EXPECT_GT(std::stod(p[2].str()), 3.0);
+  EXPECT_NEAR(std::stod(p[2].str()), std::stod(t[2].str()), 0.02 * std::stod(t[2].str()) + 0.1);
+  // The teach's own localization against the recorded ground truth.
+  EXPECT_LT(summary_value(r.dir / "teach_run" / "summary.json", "localization_error_max_m"), 0.10);
+  EXPECT_EQ(wiln_run("map check " + r.p("maps.db")).status, 0);
+}
+
+TEST(CliReplay, LocalizeARecordedDriveAgainstTheMap) {
+  auto& r = runs();
+  ASSERT_EQ(r.teach.status, 0) << r.teach.text;
+  const auto o = wiln_run("localize --recording " + r.p("repeat_rec") + " --db " + r.p("maps.db") +
+                          " --name C --quiet --out " + r.p("loc_rec"));
+  ASSERT_EQ(o.status, 0) << o.text;
+  const auto s = r.dir / "loc_rec" / "summary.json";
+  EXPECT_LT(summary_value(s, "localization_error_median_m"), 0.05);
+  EXPECT_LT(summary_value(s, "cross_track_max_m"), 0.5);
+  EXPECT_EQ(YAML::LoadFile(s.string())["interventions"].size(), 0u);
+  // `repeat --recording` is the same offline localization, and says so.
+  const auto rep = wiln_run("repeat --recording " + r.p("repeat_rec") + " --db " + r.p("maps.db") + " --name C");
+  EXPECT_EQ(rep.status, 0) << rep.text;
+  EXPECT_TRUE(has(rep, "offline localization")) << rep.text;
+}
+
+#ifdef WILN_HAVE_ROS_BAG
+TEST(CliReplay, ABagOfTheDriveGivesTheSameLocalization) {
+  auto& r = runs();
+  ASSERT_EQ(r.teach.status, 0) << r.teach.text;
+  ASSERT_EQ(wiln_run("bag from-sim " + r.p("repeat_rec") + " --out " + r.p("repeat.bag") + " --quiet").status, 0);
+  const auto o = wiln_run("localize --bag " + r.p("repeat.bag") + " --db " + r.p("maps.db") + " --name C --out " +
+                          r.p("loc_bag"));
+  ASSERT_EQ(o.status, 0) << o.text;
+  EXPECT_TRUE(has(o, "lidar extrinsic base_link → lidar from /tf_static")) << o.text;
+  EXPECT_TRUE(has(o, "ground truth from /ground_truth/odom")) << o.text;
+  const auto rec = wiln_run("localize --recording " + r.p("repeat_rec") + " --db " + r.p("maps.db") +
+                            " --name C --quiet --out " + r.p("loc_rec2"));
+  ASSERT_EQ(rec.status, 0) << rec.text;
+  // The same drive through the bag (twist odometry, header stamps, tf_static extrinsics) and through the folder
+  // (track speeds): the two prior inputs differ, so the results agree closely, not bit for bit.
+  for (const char* key : {"localization_error_median_m", "cross_track_median_m"})
+    EXPECT_NEAR(summary_value(r.dir / "loc_bag" / "summary.json", key),
+                summary_value(r.dir / "loc_rec2" / "summary.json", key), 0.01)
+        << key;
+  // A map taught from the bag.
+  ASSERT_EQ(wiln_run("bag from-sim " + r.p("teach_rec") + " --out " + r.p("teach.bag") + " --quiet").status, 0);
+  const auto t = wiln_run("teach --bag " + r.p("teach.bag") + " --db " + r.p("bag_maps.db") + " --name C-bag --quiet");
+  EXPECT_EQ(t.status, 0) << t.text;
+  EXPECT_TRUE(has(wiln_run("map info " + r.p("bag_maps.db")), "trajectory 'path.truth'"));
+}
+
+TEST(CliReplay, BagProblemsAreNamed) {
+  auto& r = runs();
+  if (!fs::exists(r.dir / "repeat.bag")) {
+    ASSERT_EQ(wiln_run("bag from-sim " + r.p("repeat_rec") + " --out " + r.p("repeat.bag") + " --quiet").status, 0);
+  }
+  const std::string bag = " --bag " + r.p("repeat.bag") + " --db " + r.p("maps.db");
+  auto o = wiln_run("localize" + bag + " --name C --points /velodyne_points");
+  EXPECT_NE(o.status, 0);
+  EXPECT_TRUE(has(o, "/velodyne_points")) << o.text;
+  o = wiln_run("localize" + bag + " --name C --imu /lidar/points");  // a topic of another type
+  EXPECT_NE(o.status, 0);
+  EXPECT_TRUE(has(o, "/lidar/points")) << o.text;
+  o = wiln_run("teach --bag " + r.p("repeat.bag") + " --db " + r.p("x.db"));  // no --name
+  EXPECT_NE(o.status, 0);
+  EXPECT_TRUE(has(o, "--name")) << o.text;
+  o = wiln_run("localize" + bag + " --name no-such-map");
+  EXPECT_NE(o.status, 0);
+  EXPECT_TRUE(has(o, "no-such-map")) << o.text;
+}
+#endif
+
+TEST(CliReplay, RecordingProblemsAreNamed) {
+  auto& r = runs();
+  // Not a recording.
+  auto o = wiln_run("localize --recording " + r.p("w") + " --db " + r.p("maps.db") + " --name C");
+  EXPECT_NE(o.status, 0);
+  EXPECT_TRUE(has(o, "no manifest.yaml")) << o.text;
+  // A recording without sweeps.
+  ASSERT_EQ(wiln_run("sim drive --world " + r.p("w") + " --path C --duration 3 --no-sweeps --out " + r.p("nosweeps")).status, 0);
+  o = wiln_run("teach --recording " + r.p("nosweeps") + " --db " + r.p("y.db"));
+  EXPECT_NE(o.status, 0);
+  EXPECT_TRUE(has(o, "no lidar sweeps")) << o.text;
+  // A truncated IMU file.
+  fs::copy(r.dir / "repeat_rec", r.dir / "truncated", fs::copy_options::recursive);
+  const auto imu = r.dir / "truncated" / "imu.csv";
+  fs::resize_file(imu, fs::file_size(imu) / 2 + 3);
+  o = wiln_run("localize --recording " + r.p("truncated") + " --db " + r.p("maps.db") + " --name C");
+  EXPECT_NE(o.status, 0);
+  EXPECT_TRUE(has(o, "imu.csv")) << o.text;
+  // --world and --recording together.
+  o = wiln_run("teach --world " + r.p("w") + " --recording " + r.p("repeat_rec") + " --db " + r.p("z.db"));
+  EXPECT_NE(o.status, 0);
+}
