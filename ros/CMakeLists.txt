@@ -59,4 +59,29 @@ target_include_directories(wiln_ros_deps SYSTEM INTERFACE
 target_link_libraries(wiln_ros_deps INTERFACE ${WILN_ROSBAG_STORAGE_LIB} PkgConfig::WILN_ROS_PC Boost::filesystem
   BZip2::BZip2)
 
+add_subdirectory(common)
 add_subdirectory(bag)
+target_link_libraries(wiln_ros_bag PRIVATE wiln_ros_msgs)
+
+# The nodes (wiln_mapper, wiln_path_follower, wiln_sim; ros/nodes) need the ROS client library on top:
+# roscpp and the node-side message/service headers. Without them only the bag adapter is built.
+set(_wiln_nodes_missing "")
+pkg_check_modules(WILN_ROSCPP_PC QUIET IMPORTED_TARGET roscpp rosconsole xmlrpcpp)
+if(NOT WILN_ROSCPP_PC_FOUND)
+  list(APPEND _wiln_nodes_missing "pkg-config: roscpp rosconsole xmlrpcpp")
+endif()
+find_path(WILN_STD_SRVS_INCLUDE std_srvs/Trigger.h)
+find_path(WILN_DIAGNOSTIC_MSGS_INCLUDE diagnostic_msgs/DiagnosticArray.h)
+find_path(WILN_ROSGRAPH_MSGS_INCLUDE rosgraph_msgs/Clock.h)
+find_path(WILN_GEOMETRY_MSGS_INCLUDE geometry_msgs/Twist.h)
+foreach(v WILN_STD_SRVS_INCLUDE WILN_DIAGNOSTIC_MSGS_INCLUDE WILN_ROSGRAPH_MSGS_INCLUDE WILN_GEOMETRY_MSGS_INCLUDE)
+  if(NOT ${v})
+    list(APPEND _wiln_nodes_missing ${v})
+  endif()
+endforeach()
+if(_wiln_nodes_missing)
+  message(STATUS "wiln: ROS nodes not built (missing: ${_wiln_nodes_missing}; scripts/install-deps installs them)")
+  return()
+endif()
+message(STATUS "wiln: roscpp found; building the ROS nodes (wiln_mapper, wiln_path_follower, wiln_sim)")
+add_subdirectory(nodes)

@@ -10,18 +10,7 @@
 #include <memory>
 #include <type_traits>
 
-namespace wiln::bag::detail {
-template <class T>
-struct MsgAlloc : std::allocator<T> {
-  MsgAlloc() noexcept = default;
-  template <class U>
-  MsgAlloc(const MsgAlloc<U>&) noexcept {}
-  template <class U>
-  struct rebind {
-    using other = std::conditional_t<std::is_same_v<U, char>, std::allocator<char>, MsgAlloc<U>>;
-  };
-};
-}  // namespace wiln::bag::detail
+#include "wiln/ros/msgs.hpp"  // MsgAlloc, shared with the nodes (ros/common)
 
 #include <geometry_msgs/TransformStamped.h>
 #include <nav_msgs/Odometry.h>
@@ -33,6 +22,7 @@ struct MsgAlloc : std::allocator<T> {
 #include <tf2_msgs/TFMessage.h>
 
 namespace wiln::bag::detail {
+using rosmsg::MsgAlloc;
 using A = MsgAlloc<void>;
 using Imu = sensor_msgs::Imu_<A>;
 using PointCloud2 = sensor_msgs::PointCloud2_<A>;

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "msgs.hpp"
+#include "wiln/ros/convert.hpp"
 #include "raw_scan.hpp"
 #include "wiln/core/error.hpp"
 
@@ -24,14 +25,7 @@ std::string fmt_time(double t) {
   return b;
 }
 
-Isometry3 isometry(double x, double y, double z, double qx, double qy, double qz, double qw) {
-  Eigen::Quaterniond q(qw, qx, qy, qz);
-  const double n = q.norm();
-  Isometry3 T = Isometry3::Identity();
-  if (n > 1e-9 && std::isfinite(n)) T.linear() = Eigen::Quaterniond(q.coeffs() / n).toRotationMatrix();  // (0,0,0,0): identity
-  T.translation() = Eigen::Vector3d(x, y, z);
-  return T;
-}
+using rosmsg::isometry;  // shared with the nodes (ros/common)
 
 bool finite(const Eigen::Vector3d& v) { return v.allFinite(); }
 

@@ -8,6 +8,7 @@
 #include <system_error>
 
 #include "msgs.hpp"
+#include "wiln/ros/convert.hpp"
 #include "wiln/core/error.hpp"
 
 namespace wiln::bag {
@@ -16,28 +17,8 @@ using namespace detail;
 
 namespace {
 
-ros::Time to_ros(double t, const std::string& what) {
-  if (!std::isfinite(t) || t < 1e-9 || t > 4294967295.0)
-    throw Error("bag writer: " + what + ": time " + std::to_string(t) +
-                " s is outside ROS time (1 ns .. 2^32 s); shift the clock (e.g. an epoch offset)");
-  ros::Time r;
-  r.sec = static_cast<std::uint32_t>(std::floor(t));
-  r.nsec = static_cast<std::uint32_t>(std::llround((t - std::floor(t)) * 1e9));
-  if (r.nsec >= 1000000000u) r.sec += 1, r.nsec -= 1000000000u;
-  return r;
-}
-
-template <class Pose>
-void set_pose(Pose& p, const Isometry3& T) {
-  const Eigen::Quaterniond q(T.linear());
-  p.position.x = T.translation().x();
-  p.position.y = T.translation().y();
-  p.position.z = T.translation().z();
-  p.orientation.x = q.x();
-  p.orientation.y = q.y();
-  p.orientation.z = q.z();
-  p.orientation.w = q.w();
-}
+ros::Time to_ros(double t, const std::string& what) { return rosmsg::to_ros_time(t, "bag writer: " + what); }
+using rosmsg::set_pose;
 
 void fsync_file(const std::filesystem::path& p) {
   const int fd = ::open(p.c_str(), O_RDONLY);
@@ -92,55 +73,7 @@ BagWriter::~BagWriter() {
 }
 
 void BagWriter::write_cloud(const std::string& topic, const PointCloud& cloud, double record_time) {
-  PointCloud2 msg;
-  msg.header.stamp = to_ros(cloud.stamp, topic);
-  msg.header.frame_id = cloud.frame;
-  msg.height = 1;
-  msg.width = static_cast<std::uint32_t>(cloud.size());
-  msg.is_bigendian = 0;
-  msg.is_dense = 1;
-  struct Src {
-    const float* row;  // row-major-ish: element i at data[i * stride + r]
-    int r, stride;
-    std::uint8_t type;
-  };
-  std::vector<Src> srcs;
-  auto add_field = [&](const std::string& name, std::uint8_t type) {
-    PointField f;
-    f.name = name;
-    f.offset = msg.point_step;
-    f.datatype = type;
-    f.count = 1;
-    msg.fields.push_back(f);
-    msg.point_step += datatype_size(type);
-  };
-  for (int r = 0; r < 3; ++r) {
-    static const char* const kAxes[] = {"x", "y", "z"};
-    add_field(kAxes[r], 7);
-    srcs.push_back({cloud.points().data(), r, 3, 7});
-  }
-  for (const auto& d : cloud.descriptors()) {
-    const bool ring = d.name == descriptor::kRing;
-    for (int r = 0; r < d.dim(); ++r) {
-      add_field(d.dim() == 1 ? d.name : d.name + "_" + std::to_string(r), ring && d.dim() == 1 ? 4 : 7);
-      srcs.push_back({d.data.data(), r, d.dim(), ring && d.dim() == 1 ? std::uint8_t{4} : std::uint8_t{7}});
-    }
-  }
-  msg.row_step = msg.point_step * msg.width;
-  msg.data.resize(static_cast<std::size_t>(msg.row_step));
-  std::uint8_t* out = msg.data.data();
-  for (PointCloud::Index i = 0; i < cloud.size(); ++i) {
-    for (std::size_t f = 0; f < srcs.size(); ++f) {
-      const float v = srcs[f].row[i * srcs[f].stride + srcs[f].r];
-      std::uint8_t* p = out + static_cast<std::size_t>(i) * msg.point_step + msg.fields[f].offset;
-      if (srcs[f].type == 4) {
-        const std::uint16_t u = static_cast<std::uint16_t>(std::clamp(std::lround(v), 0L, 65535L));
-        std::memcpy(p, &u, 2);
-      } else {
-        std::memcpy(p, &v, 4);
-      }
-    }
-  }
+  const PointCloud2 msg = rosmsg::to_point_cloud2(cloud, "bag writer: " + topic);
   impl_->bag.write(topic, record_time < 0 ? msg.header.stamp : to_ros(record_time, topic), msg);
   ++messages_;
 }
