@@ -4,5 +4,5 @@ file(GLOB WILN_ROS_BAG_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src
 add_library(wiln_ros_bag STATIC ${WILN_ROS_BAG_SOURCES})
 add_library(wiln::ros_bag ALIAS wiln_ros_bag)
 target_include_directories(wiln_ros_bag PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(wiln_ros_bag PUBLIC wiln_core wiln_prior PRIVATE wiln_ros_deps wiln_options)
+target_link_libraries(wiln_ros_bag PUBLIC wiln_core wiln_prior wiln_sim PRIVATE wiln_ros_deps wiln_options)
 set_target_properties(wiln_ros_bag PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -11,6 +11,7 @@
 #include "wiln/core/io/tum.hpp"
 #include "wiln/core/transform.hpp"
 #include "wiln/prior/sample_csv.hpp"
+#include "wiln/sim/run_reader.hpp"
 
 namespace wiln::bag {
 namespace {
@@ -73,34 +74,33 @@ Eigen::Vector3d geodetic_of(const Eigen::Vector3d& enu, double lat0, double lon0
   return {lat / kD2r, lon / kD2r, h};
 }
 
+TrackOdometry::TrackOdometry(double track_width) : track_width_(track_width) {
+  if (!(track_width > 0)) throw Error("track odometry: the track width must be positive");
+}
+
+const Isometry3& TrackOdometry::add(double t, double left, double right) {
+  v_ = 0.5 * (left + right);
+  omega_ = (right - left) / track_width_;
+  const double dt = started_ ? t - t_ : 0.0;
+  started_ = true;
+  t_ = t;
+  x_ += v_ * dt * std::cos(yaw_ + 0.5 * omega_ * dt);  // heading at the step's midpoint
+  y_ += v_ * dt * std::sin(yaw_ + 0.5 * omega_ * dt);
+  yaw_ += omega_ * dt;
+  pose_ = from_xyz_rpy(x_, y_, 0, 0, 0, yaw_);
+  return pose_;
+}
+
 SimBagSummary write_sim_bag(const std::filesystem::path& run, const std::filesystem::path& bag_path,
                             const SimBagOptions& opt) {
-  const auto manifest_path = run / "manifest.yaml";
-  if (!std::filesystem::exists(manifest_path))
-    throw FileError::whole(run.string(), "not a simulator run folder (no manifest.yaml)");
-  YAML::Node m;
-  try {
-    m = YAML::LoadFile(manifest_path.string());
-  } catch (const YAML::Exception& e) {
-    throw FileError::whole(manifest_path.string(), e.what());
-  }
-  Isometry3 T_base_lidar, T_base_imu;
-  double track_width = 0;
-  try {
-    if (m["format"].as<std::string>() != "wiln-sim-run" || m["version"].as<int>() != 1)
-      throw FileError::whole(manifest_path.string(), "not a wiln-sim-run version 1 manifest");
-    T_base_lidar = parse_xyz_rpy(m["frames"]["lidar_extrinsic"].as<std::string>());
-    T_base_imu = parse_xyz_rpy(m["frames"]["imu_extrinsic"].as<std::string>());
-    track_width = m["files"]["wheels"]["track_width"].as<double>();
-  } catch (const YAML::Exception& e) {
-    throw FileError::whole(manifest_path.string(), std::string("missing or malformed key: ") + e.what());
-  }
-  if (!(track_width > 0)) throw FileError::whole(manifest_path.string(), "files.wheels.track_width must be positive");
+  const sim::RunManifest m = sim::read_run_manifest(run);
+  const Isometry3 T_base_lidar = m.base_lidar, T_base_imu = m.base_imu;
+  const double track_width = m.track_width;
 
   const auto imu = prior::read_imu_csv(run / "imu.csv");
   const auto wheels = prior::read_wheels_csv(run / "wheels.csv");
   const auto truth = io::read_tum(run / "ground_truth.tum");
-  const auto sweeps = read_csv_rows(run / "sweeps.csv", 4);
+  const auto sweeps = sim::read_sweep_index(run / "sweeps.csv");
   const auto gnss = read_csv_rows(run / "gnss.csv", 6);
   const double total = static_cast<double>(imu.size() + wheels.wheels.size() + truth.size() + sweeps.size() + gnss.size());
   double done = 0;
@@ -128,22 +128,16 @@ SimBagSummary write_sim_bag(const std::filesystem::path& run, const std::filesys
   }
 
   // Wheel odometry as a diff-drive controller publishes it: planar dead reckoning of the track speeds.
-  Eigen::Vector3d xyyaw = Eigen::Vector3d::Zero();
-  double t_prev = wheels.wheels.empty() ? 0 : wheels.wheels.front().t;
+  TrackOdometry dead_reckoning(track_width);
   for (const auto& wh : wheels.wheels) {
-    const double v = 0.5 * (wh.left + wh.right), om = (wh.right - wh.left) / track_width;
-    const double dt = wh.t - t_prev;
-    t_prev = wh.t;
-    xyyaw.x() += v * dt * std::cos(xyyaw.z() + 0.5 * om * dt);
-    xyyaw.y() += v * dt * std::sin(xyyaw.z() + 0.5 * om * dt);
-    xyyaw.z() += om * dt;
+    const Isometry3& pose = dead_reckoning.add(wh.t, wh.left, wh.right);
     OdometrySample o;
     o.t = wh.t + e;
     o.frame_id = "odom";
     o.child_frame_id = "base_link";
-    o.pose = from_xyz_rpy(xyyaw.x(), xyyaw.y(), 0, 0, 0, xyyaw.z());
-    o.linear = {v, 0, 0};
-    o.angular = {0, 0, om};
+    o.pose = pose;
+    o.linear = {dead_reckoning.v(), 0, 0};
+    o.angular = {0, 0, dead_reckoning.omega()};
     w.write_odometry("/wheel_odom", o);
     ++s.wheel_odom, tick();
   }
@@ -185,13 +179,11 @@ SimBagSummary write_sim_bag(const std::filesystem::path& run, const std::filesys
     ++s.fixes, tick();
   }
 
-  for (std::size_t i = 0; i < sweeps.size(); ++i) {
-    const auto p = run / "sweeps.csv";
-    const std::string& file = sweeps[i][2];
+  for (const auto& sweep : sweeps) {
     tick();
-    if (file.empty()) continue;  // indexed but not written (--sweep-stride)
-    PointCloud c = io::read_cloud(run / file);
-    c.stamp = number(sweeps[i][1], p, i) + e;
+    if (sweep.file.empty()) continue;  // indexed but not written (--sweep-stride)
+    PointCloud c = io::read_cloud(run / sweep.file);
+    c.stamp = sweep.stamp + e;
     c.frame = "lidar";
     w.write_cloud("/lidar/points", c);
     ++s.clouds;

@@ -20,6 +20,7 @@
 #include <thread>
 
 #include "node_support.hpp"
+#include "wiln/bag/sim_bag.hpp"
 #include "wiln/core/config.hpp"
 #include "wiln/core/error.hpp"
 #include "wiln/sim/operator.hpp"
@@ -41,7 +42,8 @@ struct Settings {
 
 class SimNode {
  public:
-  SimNode(const Settings& s, sim::SimConfig config) : s_(s), config_(std::move(config)) {}
+  SimNode(const Settings& s, sim::SimConfig config)
+      : s_(s), config_(std::move(config)), odom_(config_.vehicle.track_width) {}
 
   int run() {
     std::unique_ptr<sim::World> world;
@@ -106,7 +108,7 @@ class SimNode {
           reset_requested_ = false;
           operator_.reset();
           sim_->teleport(start_[0], start_[1], start_[2]);
-          odom_ = Eigen::Vector3d::Zero();
+          odom_ = bag::TrackOdometry(config_.vehicle.track_width);  // teleported: odometry restarts
           set_state("CMD_VEL");
         }
         if (operator_requested_) {
@@ -193,25 +195,15 @@ class SimNode {
   }
 
   void publish_wheels(const sim::WheelSample& wh) {
-    // As a diff-drive controller publishes it: planar dead reckoning of the track speeds (sim_bag.cpp).
-    const double B = config_.vehicle.track_width;
-    const double v = 0.5 * (wh.left + wh.right), om = (wh.right - wh.left) / B;
-    const double dt = have_wheel_ ? wh.t - wheel_t_ : 0.0;
-    have_wheel_ = true;
-    wheel_t_ = wh.t;
-    odom_.x() += v * dt * std::cos(odom_.z() + 0.5 * om * dt);
-    odom_.y() += v * dt * std::sin(odom_.z() + 0.5 * om * dt);
-    odom_.z() += om * dt;
-    Isometry3 T = Isometry3::Identity();
-    T.linear() = Eigen::AngleAxisd(odom_.z(), Eigen::Vector3d::UnitZ()).toRotationMatrix();
-    T.translation() = Eigen::Vector3d(odom_.x(), odom_.y(), 0);
+    // As a diff-drive controller publishes it: planar dead reckoning of the track speeds.
+    const Isometry3 T = odom_.add(wh.t, wh.left, wh.right);
     rosmsg::Odometry o;
     o.header.stamp = rosmsg::to_ros_time(ros_t(wh.t), "wheel_odom");
     o.header.frame_id = s_.odom_frame;
     o.child_frame_id = s_.robot_frame;
     rosmsg::set_pose(o.pose.pose, T);
-    o.twist.twist.linear.x = v;
-    o.twist.twist.angular.z = om;
+    o.twist.twist.linear.x = odom_.v();
+    o.twist.twist.angular.z = odom_.omega();
     wheel_pub_.publish(o);
     rosmsg::TFMessage tf;
     rosmsg::TransformStamped ts;
@@ -312,9 +304,7 @@ class SimNode {
   std::unique_ptr<sim::Operator> operator_;
   double operator_t0_ = 0;
   std::atomic<double> sim_time_{0};
-  Eigen::Vector3d odom_ = Eigen::Vector3d::Zero();
-  bool have_wheel_ = false;
-  double wheel_t_ = 0;
+  bag::TrackOdometry odom_;  // /wheel_odom as a diff-drive controller publishes it
 };
 
 }  // namespace

@@ -19,6 +19,7 @@
 #include <string>
 
 #include "wiln/bag/writer.hpp"
+#include "wiln/core/transform.hpp"
 
 namespace wiln::bag {
 
@@ -38,6 +39,23 @@ struct SimBagSummary {
 // Reads RUN (throws FileError for a missing or malformed file) and writes the bag atomically.
 SimBagSummary write_sim_bag(const std::filesystem::path& run_dir, const std::filesystem::path& bag,
                             const SimBagOptions& options = {});
+
+// Planar dead reckoning of left / right track speeds, as a diff-drive controller publishes its odometry
+// (odom → base_link; heading at each step's midpoint). Used for the bags' and the wiln_sim node's /wheel_odom.
+class TrackOdometry {
+ public:
+  explicit TrackOdometry(double track_width);  // m; throws wiln::Error unless positive
+  // Advances to time t with the sample's speeds (m/s); the first sample only sets the time. Returns the pose.
+  const Isometry3& add(double t, double left, double right);
+  double v() const { return v_; }          // body twist of the last sample: (l + r) / 2
+  double omega() const { return omega_; }  // (r − l) / B
+  const Isometry3& pose() const { return pose_; }
+
+ private:
+  double track_width_, t_ = 0, x_ = 0, y_ = 0, yaw_ = 0, v_ = 0, omega_ = 0;
+  bool started_ = false;
+  Isometry3 pose_ = Isometry3::Identity();
+};
 
 // WGS 84 latitude, longitude (deg), altitude (m) of a local east-north-up offset from an origin: the inverse
 // of enu_of() (reader.hpp).
