@@ -8,5 +8,6 @@ target_link_libraries(wiln_cli PRIVATE wiln CLI11::CLI11 wiln_options)
 if(TARGET wiln_ros_bag)
   target_link_libraries(wiln_cli PRIVATE wiln_ros_bag)
   set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/wiln/cmd_bag.cpp ${CMAKE_CURRENT_SOURCE_DIR}/wiln/bag_replay.cpp
+               ${CMAKE_CURRENT_SOURCE_DIR}/wiln/cmd_sim.cpp
                APPEND PROPERTY COMPILE_DEFINITIONS WILN_HAVE_ROS=1)
 endif()

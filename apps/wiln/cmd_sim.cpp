@@ -11,6 +11,10 @@
 #include "wiln/sim/scene.hpp"
 #include "wiln/sim/world_io.hpp"
 
+#ifdef WILN_HAVE_ROS
+#include "wiln/bag/sim_bag.hpp"
+#endif
+
 namespace {
 
 wiln::sim::SimConfig load_config(const std::string& file) {
@@ -28,7 +32,7 @@ struct WorldArgs {
 };
 
 struct DriveArgs {
-  std::string world, path = "A", weather, out, config;
+  std::string world, path = "A", weather, out, config, bag;
   double intensity = -1, days_after = 0, duration = 0;
   std::uint64_t seed = 1;
   int sweep_stride = 1;
@@ -75,6 +79,19 @@ int run_drive(const DriveArgs& a) {
                 "%d off-trail, %s -> %s\n",
                 a.path.c_str(), s.path_length, s.duration, s.wall_seconds, static_cast<long long>(s.sweeps), s.distance,
                 s.collisions, s.off_trail, s.completed ? "completed" : "NOT completed", a.out.c_str());
+  if (!a.bag.empty()) {
+    // The same recording as a ROS 1 bag (real robots' message types + ground truth; docs/ros.md).
+#ifdef WILN_HAVE_ROS
+    if (a.no_sweeps) throw wiln::Error("--bag: a bag needs the sweeps (drop --no-sweeps)");
+    const auto b = wiln::bag::write_sim_bag(a.out, a.bag);
+    if (!a.quiet)
+      std::printf("  bag: %s (%lld clouds, %lld IMU, %lld wheel odometry, %lld ground truth)\n", a.bag.c_str(),
+                  static_cast<long long>(b.clouds), static_cast<long long>(b.imu), static_cast<long long>(b.wheel_odom),
+                  static_cast<long long>(b.ground_truth));
+#else
+    throw wiln::Error("--bag: this wiln was built without ROS support (run scripts/install-deps, then re-run CMake)");
+#endif
+  }
   return s.completed || a.duration > 0 ? 0 : 1;
 }
 
@@ -105,6 +122,7 @@ const wiln::cli::Registrar reg{{"sim", [](CLI::App& app, int& exit_code) {
   drive->add_option("--seed", da->seed, "sensor-noise and operator seed");
   drive->add_option("--config", da->config, "YAML file with a 'sim:' section");
   drive->add_option("--out", da->out, "run folder to create (docs/sim.md: recording format)")->required();
+  drive->add_option("--bag", da->bag, "also write the recording as a ROS 1 bag (lz4; `wiln bag from-sim`)");
   drive->add_flag("--no-sweeps", da->no_sweeps, "do not write the PLY sweeps (index, poses and other sensors only)");
   drive->add_option("--sweep-stride", da->sweep_stride, "write every N-th sweep's PLY (all are indexed; 1.4 MB each)")
       ->check(CLI::Range(1, 1000000));

@@ -33,7 +33,13 @@ struct Runs {
     };
     ok(wiln_run("sim world --seed 3 --out " + d + "/w"));
     ok(wiln_run("sim drive --world " + d + "/w --path C --duration 6 --seed 1 --out " + d + "/teach_rec"));
+#ifdef WILN_HAVE_ROS_BAG
+    // The simulator writes the repeat drive as a run folder and, directly, as a ROS 1 bag.
+    ok(wiln_run("sim drive --world " + d + "/w --path C --duration 6 --seed 5 --out " + d + "/repeat_rec --bag " + d +
+                "/repeat.bag"));
+#else
     ok(wiln_run("sim drive --world " + d + "/w --path C --duration 6 --seed 5 --out " + d + "/repeat_rec"));
+#endif
     teach = wiln_run("teach --recording " + d + "/teach_rec --db " + d + "/maps.db --out " + d + "/teach_run");
   }
   ~Runs() {
@@ -93,7 +99,9 @@ TEST(CliReplay, LocalizeARecordedDriveAgainstTheMap) {
 TEST(CliReplay, ABagOfTheDriveGivesTheSameLocalization) {
   auto& r = runs();
   ASSERT_EQ(r.teach.status, 0) << r.teach.text;
-  ASSERT_EQ(wiln_run("bag from-sim " + r.p("repeat_rec") + " --out " + r.p("repeat.bag") + " --quiet").status, 0);
+  ASSERT_TRUE(fs::exists(r.dir / "repeat.bag"));  // written by `wiln sim drive --bag`
+  const auto info = wiln_run("bag info " + r.p("repeat.bag"));
+  EXPECT_TRUE(has(info, "/ground_truth/odom")) << info.text;
   const auto o = wiln_run("localize --bag " + r.p("repeat.bag") + " --db " + r.p("maps.db") + " --name C --out " +
                           r.p("loc_bag"));
   ASSERT_EQ(o.status, 0) << o.text;
@@ -108,7 +116,7 @@ TEST(CliReplay, ABagOfTheDriveGivesTheSameLocalization) {
     EXPECT_NEAR(summary_value(r.dir / "loc_bag" / "summary.json", key),
                 summary_value(r.dir / "loc_rec2" / "summary.json", key), 0.01)
         << key;
-  // A map taught from the bag.
+  // A map taught from a bag converted afterwards (`wiln bag from-sim`).
   ASSERT_EQ(wiln_run("bag from-sim " + r.p("teach_rec") + " --out " + r.p("teach.bag") + " --quiet").status, 0);
   const auto t = wiln_run("teach --bag " + r.p("teach.bag") + " --db " + r.p("bag_maps.db") + " --name C-bag --quiet");
   EXPECT_EQ(t.status, 0) << t.text;
@@ -117,9 +125,6 @@ TEST(CliReplay, ABagOfTheDriveGivesTheSameLocalization) {
 
 TEST(CliReplay, BagProblemsAreNamed) {
   auto& r = runs();
-  if (!fs::exists(r.dir / "repeat.bag")) {
-    ASSERT_EQ(wiln_run("bag from-sim " + r.p("repeat_rec") + " --out " + r.p("repeat.bag") + " --quiet").status, 0);
-  }
   const std::string bag = " --bag " + r.p("repeat.bag") + " --db " + r.p("maps.db");
   auto o = wiln_run("localize" + bag + " --name C --points /velodyne_points");
   EXPECT_NE(o.status, 0);
