@@ -2,9 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <array>
 #include <cmath>
-#include <sys/wait.h>
 #include <unistd.h>
 #include <cstdio>
 #include <filesystem>
@@ -12,26 +10,14 @@
 #include <regex>
 #include <string>
 
+#include "cli_run.hpp"
 #include "test_support.hpp"
 
 namespace {
 
-struct CliRun {
-  int status = -1;
-  std::string out;  // stdout and stderr together
-};
+using CliRun = wiln::test::CliOutput;
 
-CliRun run(const std::string& args) {
-  CliRun r;
-  const std::string cmd = std::string(WILN_BINARY) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  std::array<char, 4096> buf{};
-  while (fgets(buf.data(), buf.size(), p)) r.out += buf.data();
-  const int st = pclose(p);
-  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  return r;
-}
+CliRun run(const std::string& args) { return wiln::test::run_cli(WILN_BINARY, args); }
 
 double json_number(const std::string& json, const std::string& key) {
   const std::regex re("\"" + key + "\": (-?[0-9.eE+-]+)");
@@ -54,13 +40,13 @@ TEST(CliRegister, JsonOnTheRealPair) {
   const auto cfg = wiln::test::source_dir() / "config" / "wiln.yaml";
   const CliRun r = run("register --json --config " + cfg.string() + " --reading " + (d / "source.ply").string() +
                     " --reference " + (d / "target.ply").string() + " --truth " + (d / "T_target_source.txt").string());
-  ASSERT_EQ(r.status, 0) << r.out;
+  ASSERT_EQ(r.status, 0) << r.text;
   for (const char* key : {"\"transform\"", "\"converged\": true", "\"stop_reason\": \"converged\"", "\"iterations\"",
                           "\"residual\"", "\"overlap\"", "\"pairs\"", "\"eigenvalues\"", "\"time_ms\"", "\"prep_ms\""})
-    EXPECT_NE(r.out.find(key), std::string::npos) << key << " missing in " << r.out;
-  EXPECT_LT(json_number(r.out, "error_translation_m"), 0.03);
-  EXPECT_LT(json_number(r.out, "error_rotation_deg"), 0.3);
-  EXPECT_GT(json_number(r.out, "overlap"), 0.5);
+    EXPECT_NE(r.text.find(key), std::string::npos) << key << " missing in " << r.text;
+  EXPECT_LT(json_number(r.text, "error_translation_m"), 0.03);
+  EXPECT_LT(json_number(r.text, "error_rotation_deg"), 0.3);
+  EXPECT_GT(json_number(r.text, "overlap"), 0.5);
 }
 
 TEST(CliRegister, BadInputGivesExitTwoAndOneLine) {
@@ -77,14 +63,14 @@ TEST(CliRegister, BadInputGivesExitTwoAndOneLine) {
         "register --reading " + good.string() + " --reference " + good.string() + " --initial \"1 2 3\"",
         "register --reading " + good.string() + " --reference " + good.string() + " --initial-matrix /nonexistent"}) {
     const CliRun r = run(args);
-    EXPECT_EQ(r.status, 2) << args << "\n" << r.out;
-    EXPECT_EQ(r.out.rfind("wiln: error: ", 0), 0u) << r.out;
-    EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << "one line: " << r.out;
+    EXPECT_EQ(r.status, 2) << args << "\n" << r.text;
+    EXPECT_EQ(r.text.rfind("wiln: error: ", 0), 0u) << r.text;
+    EXPECT_EQ(std::count(r.text.begin(), r.text.end(), '\n'), 1) << "one line: " << r.text;
   }
   const CliRun cfg = run("register --reading " + good.string() + " --reference " + good.string() + " --config " + bad_cfg.string());
-  EXPECT_NE(cfg.out.find("registration.matcher.maxdist"), std::string::npos) << cfg.out;
+  EXPECT_NE(cfg.text.find("registration.matcher.maxdist"), std::string::npos) << cfg.text;
   const CliRun sec = run("register --reading " + good.string() + " --reference " + good.string() + " --config " + bad_section.string());
-  EXPECT_NE(sec.out.find("did you mean 'registration'"), std::string::npos) << sec.out;
+  EXPECT_NE(sec.text.find("did you mean 'registration'"), std::string::npos) << sec.text;
   const CliRun missing = run("register --reading " + good.string());
   EXPECT_NE(missing.status, 0);
   for (const auto& p : {bad_cloud, good, bad_cfg, bad_section}) std::filesystem::remove(p);
@@ -96,7 +82,7 @@ TEST(CliRegister, RegistrationFailureIsExitOne) {
   const auto b = temp_file("b.csv", "1000,0,0.5\n1001,0,0.5\n1000,1,0.5\n1001,1,0.7\n1002,1,0.5\n1002,2,0.9\n");
   const auto cfg = temp_file("plain.yaml", "registration: {reading_filters: []}\nregister: {coarse_stages: []}\n");
   const CliRun r = run("register --reading " + a.string() + " --reference " + b.string() + " --config " + cfg.string());
-  EXPECT_EQ(r.status, 1) << r.out;
-  EXPECT_NE(r.out.find("no_matches"), std::string::npos) << r.out;
+  EXPECT_EQ(r.status, 1) << r.text;
+  EXPECT_NE(r.text.find("no_matches"), std::string::npos) << r.text;
   for (const auto& p : {a, b, cfg}) std::filesystem::remove(p);
 }
