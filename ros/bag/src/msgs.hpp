@@ -10,7 +10,8 @@
 #include <memory>
 #include <type_traits>
 
-#include "wiln/ros/msgs.hpp"  // MsgAlloc, shared with the nodes (ros/common)
+#include "wiln/ros/convert.hpp"  // seconds()
+#include "wiln/ros/msgs.hpp"     // MsgAlloc and the message aliases, shared with the nodes (ros/common)
 
 #include <geometry_msgs/TransformStamped.h>
 #include <nav_msgs/Odometry.h>
@@ -22,18 +23,9 @@
 #include <tf2_msgs/TFMessage.h>
 
 namespace wiln::bag::detail {
-using rosmsg::MsgAlloc;
-using A = MsgAlloc<void>;
-using Imu = sensor_msgs::Imu_<A>;
-using PointCloud2 = sensor_msgs::PointCloud2_<A>;
-using PointField = sensor_msgs::PointField_<A>;
-using NavSatFix = sensor_msgs::NavSatFix_<A>;
-using Odometry = nav_msgs::Odometry_<A>;
-using TFMessage = tf2_msgs::TFMessage_<A>;
-using TransformStamped = geometry_msgs::TransformStamped_<A>;
-using Header = std_msgs::Header_<A>;
+// The message aliases (Imu, PointCloud2, Odometry, TFMessage, ...) and seconds() are ros/common's.
+using namespace wiln::rosmsg;
 
-inline double seconds(const ros::Time& t) { return static_cast<double>(t.sec) + 1e-9 * static_cast<double>(t.nsec); }
 inline ros::Time ros_time(double s) {
   ros::Time t;
   t.fromSec(s);
