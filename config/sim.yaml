@@ -71,7 +71,7 @@ sim:
     accumulation_per_day: 0.05  # fresh snow on open flat ground, m/day
     plow_bank_per_day: 0.12     # snowbank growth along plowed garage roads, m/day
     cabin_drift_per_day: 0.15   # wind drift by the cabin, m/day
-    site_changes: true          # truck parked by the garage (R14) and moved concrete blocks (§6.5); false: snow only (R9)
+    site_changes: true          # plowing (banks), a truck by the garage (R14), moved concrete blocks (§6.5); false: snow only (R9)
     # Snow load on conifers and shrubs (§5.3 Trails, §6.2 deep woods). The crowns intercept what the ground
     # under them does not get; load = capacity·(1 − exp(−intercepted/capacity)) (Hedstrom & Pomeroy 1998).
     crown_snow_capacity: 0.12   # fresh snow a crown holds before unloading, m (≈ 12 kg/m² for spruce)

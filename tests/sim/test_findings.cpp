@@ -181,7 +181,7 @@ double overlap(const World& before, const Scene& s0, const World& after, const S
 
 // §5.3, Fig. 15: after snowfall (run R9) the overlap drops most near the cabin (the drift changes the slope)
 // and, less, in the woods (loaded branches droop: weather.branch_droop_deg), while the garage, whose walls do
-// not move, hardly changes; the garage drops later, when the banks have grown and a truck is parked (R14).
+// not move, hardly changes; the garage drops later, when the plow has built banks and a truck is parked (R14).
 TEST(SimFindings, AccumulationCutsOverlapMostNearTheCabin) {
   const World& before = shared_world();
   const double days = 4.0;
@@ -224,8 +224,12 @@ TEST(SimFindings, AccumulationCutsOverlapMostNearTheCabin) {
   EXPECT_GT(woods.teach - woods.after, 0.02);
   // The truck and moved blocks cut the garage's overlap further (R14 lowest in the garage, Fig. 15).
   EXPECT_LT(garage_r14.after, garage.after - 0.03);
-  // Not asserted (docs/sim.md, Findings): woods below garage. Measured: 0.956 vs 0.961 after 4 days, 0.980 vs
-  // 0.988 after 2 days — the right order but within the pose-to-pose scatter (±0.01).
+  // Least among buildings: right after the snowfall the garage, whose walls and blocks do not move and whose
+  // yard the plow has not yet cleared, hardly changes; the woods drop well below it. Measured (seed 7):
+  // garage 0.986 (poses 0.985–0.987), woods 0.956 (0.948–0.960): a margin twice the asserted one, beyond the
+  // pose-to-pose scatter.
+  EXPECT_LT(woods.after, garage.after - 0.015);
+  EXPECT_GT(woods.teach - woods.after, 2 * (garage.teach - garage.after));
 }
 
 }  // namespace

@@ -148,6 +148,16 @@ TEST(SimWeather, AccumulationIsUnevenAndChangesTheGarageArea) {
   apply_accumulation(r9, 4.0, snow_only);
   EXPECT_EQ(r9.buildings.size(), before_->buildings.size());
   for (size_t k = 0; k < before_->buildings.size(); ++k) EXPECT_EQ(r9.buildings[k].base, before_->buildings[k].base);
+  // ... and the plow has not come yet: fresh snow on the yard (open ground: 4 days × 5 cm × 0.6–1.4 drift), no bank.
+  const double yard = r9.snow.sample(g) - before_->snow.sample(g);
+  EXPECT_GT(yard, 0.1);
+  EXPECT_LT(yard, 0.3);
+  double r9_bank = 0;
+  for (int k = 0; k < 36; ++k) {
+    const Eigen::Vector2d p = g + 41.5 * Eigen::Vector2d(std::cos(k * M_PI / 18), std::sin(k * M_PI / 18));
+    r9_bank = std::max(r9_bank, r9.snow.sample(p) - before_->snow.sample(p));
+  }
+  EXPECT_LT(r9_bank, 0.3);
   // Deterministic.
   World again(*before_);
   apply_accumulation(again, 4.0, WeatherConfig{});

@@ -97,13 +97,14 @@ struct WeatherConfig {
   double accumulation_per_day = 0.05;  // fresh snow per day of snowfall on open flat ground, m
   double plow_bank_per_day = 0.12; // snowbank growth along plowed garage roads, m/day (§5.3)
   double cabin_drift_per_day = 0.15;   // wind drift on the cabin's lee slope, m/day (§5.3, Fig. 16)
+  // Garage-area activity that is not snowfall: plowing (the yard cleared, snowbanks at its edges, §5.3), a truck
+  // parked by the garage (run R14) and the concrete blocks moved (§6.5). On by default; off gives a world
+  // changed by snow alone (run R9, right after the snowfall, before the plow came).
+  bool site_changes = true;
   // Snow load on conifers (§5.3 "Trails", §6.2 "deep woods"): crowns intercept the snow that does not reach
   // the ground under them, up to a capacity (load = capacity · (1 − exp(−intercepted / capacity)),
   // Hedstrom & Pomeroy 1998); loaded branches bend down about the trunk, snow lumps lie on them, and
   // shrubs are pressed down towards the snow surface.
-  // Garage-area events that are not snowfall: a truck parked by the garage (run R14) and the concrete blocks
-  // moved (§6.5). On by default; off gives a world changed by snow alone (run R9, right after snowfall).
-  bool site_changes = true;
   double crown_snow_capacity = 0.12;  // fresh snow a crown holds before it unloads, m (≈ 12 kg/m², spruce)
   double branch_droop_deg = 25.0;     // downward rotation of a full-length branch at full load, degrees
   double crown_snow_cover = 0.5;      // fraction of needle clumps carrying a visible snow lump at full load

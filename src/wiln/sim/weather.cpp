@@ -125,7 +125,10 @@ void apply_accumulation(World& w, double days, const WeatherConfig& c) {
       double add = fresh_open * (1 - kInterception * canopy) * std::clamp(1 - slope / 0.6, 0.2, 1.0);
       add *= 0.6 + 0.8 * (0.5 + 0.5 * fractal_noise(s, p.x(), p.y(), 12, 2));
       const double dg = (p - garage).norm();
-      if (dg < 110) {
+      // Plowing is site activity, not snowfall (§5.3: "intermittent snow plowing operations" made the garage's
+      // overlap fall progressively over the week): without site_changes (run R9, right after the snowfall)
+      // the fresh snow lies on the yard as it fell and no bank has grown.
+      if (c.site_changes && dg < 110) {
         if (plowed(w, p)) {
           add = 0;
         } else {
@@ -153,8 +156,9 @@ void apply_accumulation(World& w, double days, const WeatherConfig& c) {
   // Roofs keep everything that falls on them (§6.2); trunks shed it (no change).
   for (Building& b : w.buildings)
     if (b.name != "bridge" && b.name.rfind("block", 0) != 0) b.roof_snow += fresh_open;
-  // Garage area changes between runs that snow did not cause: moved concrete blocks (§6.5) and a truck
-  // parked by the garage (R14). Optional (site_changes) so that a snow-only world (R9) can be compared.
+  // Garage area changes between runs that snow did not cause (with the plowing above): moved concrete blocks
+  // (§6.5) and a truck parked by the garage (R14). Optional (site_changes) so that a snow-only world (R9) can be
+  // compared.
   if (c.site_changes) {
     Rng r(s, 1);
     for (Building& b : w.buildings)
