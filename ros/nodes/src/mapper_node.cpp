@@ -627,29 +627,25 @@ int main(int argc, char** argv) {
   ros::NodeHandle nh;
   Settings s;
   wiln::teach_repeat::PipelineConfig pipeline;
-  try {
-    Params p(kNode);
-    s.config = p.get_string("config", default_config_path());
-    s.db = p.get_string("db", "wiln_maps.db");
-    s.map_name = p.get_string("map_name", "map");
-    s.replace = p.get_bool("replace", false);
-    s.map_frame = p.get_string("map_frame", "map");
-    s.odom_frame = p.get_string("odom_frame", "odom");
-    s.robot_frame = p.get_string("robot_frame", "base_link");
-    s.local_map_period = p.get_double("local_map_period", 2.0, 0.0, 3600.0);
-    s.pose_decimation = p.get_int("pose_decimation", 5, 1, 1000);
-    s.max_pending_sweeps = p.get_int("max_pending_sweeps", 3, 1, 100);
-    s.smoothing_half_window = p.get_int("smoothing_half_window", 5, 1, 100);
-    const YAML::Node root = merged_config(p, s.config, kSections);
-    p.finish();
-    const std::string text = to_text(root);
-    pipeline = wiln::teach_repeat::read_pipeline_config(
-        wiln::config::Document::from_string(text, s.config.empty() ? "<parameters>" : s.config + " + parameters"), text);
-    p.set_config_tree(root, kSections);
-    p.declare_all();
-  } catch (const std::exception& e) {
-    fail(kNode, e.what());
-  }
+  configure_node(
+      kNode, kSections,
+      [&](Params& p) {
+        s.config = p.get_string("config", default_config_path());
+        s.db = p.get_string("db", "wiln_maps.db");
+        s.map_name = p.get_string("map_name", "map");
+        s.replace = p.get_bool("replace", false);
+        s.map_frame = p.get_string("map_frame", "map");
+        s.odom_frame = p.get_string("odom_frame", "odom");
+        s.robot_frame = p.get_string("robot_frame", "base_link");
+        s.local_map_period = p.get_double("local_map_period", 2.0, 0.0, 3600.0);
+        s.pose_decimation = p.get_int("pose_decimation", 5, 1, 1000);
+        s.max_pending_sweeps = p.get_int("max_pending_sweeps", 3, 1, 100);
+        s.smoothing_half_window = p.get_int("smoothing_half_window", 5, 1, 100);
+        return s.config;
+      },
+      [&](const YAML::Node&, const std::string& text, const std::string& origin) {
+        pipeline = wiln::teach_repeat::read_pipeline_config(wiln::config::Document::from_string(text, origin), text);
+      });
   Mapper mapper(s, std::move(pipeline));
   ros::spin();
   return 0;

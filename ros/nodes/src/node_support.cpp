@@ -273,4 +273,20 @@ void fail(const std::string& node, const std::string& what) {
   std::exit(2);
 }
 
+void configure_node(const std::string& node, const std::vector<std::string>& sections,
+                    const std::function<std::string(Params&)>& read,
+                    const std::function<void(const YAML::Node&, const std::string&, const std::string&)>& parse) {
+  try {
+    Params p(node);
+    const std::string path = read(p);
+    const YAML::Node root = merged_config(p, path, sections);
+    p.finish();
+    parse(root, to_text(root), path.empty() ? "<parameters>" : path + " + parameters");
+    p.set_config_tree(root, sections);
+    p.declare_all();
+  } catch (const std::exception& e) {
+    fail(node, e.what());
+  }
+}
+
 }  // namespace wiln::ros_nodes

@@ -4,6 +4,7 @@
 // keys, and ROS message → wiln conversions on the subscriber side.
 #include <ros/ros.h>
 
+#include <functional>
 #include <map>
 #include <set>
 #include <string>
@@ -62,5 +63,13 @@ std::string default_config_path();
 
 // Exits the node (status 2) with `what` on stderr: a bad parameter or configuration must not run.
 [[noreturn]] void fail(const std::string& node, const std::string& what);
+
+// A node's start-up, the same for every node: `read` declares the node's own parameters and returns the path of
+// its wiln configuration file ("" for none); the file is merged with the parameter subtrees named in `sections`,
+// any parameter nobody declared is refused, `parse` turns the merged document (and its text) into the node's
+// typed configuration, and every effective value is written back to ~. Any error exits through fail().
+void configure_node(const std::string& node, const std::vector<std::string>& sections,
+                    const std::function<std::string(Params&)>& read,
+                    const std::function<void(const YAML::Node& root, const std::string& text, const std::string& origin)>& parse);
 
 }  // namespace wiln::ros_nodes

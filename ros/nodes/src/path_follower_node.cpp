@@ -185,23 +185,19 @@ int main(int argc, char** argv) {
   ros::NodeHandle nh;
   Settings s;
   wiln::control::ControllerConfig controller;
-  try {
-    Params p(kNode);
-    s.config = p.get_string("config", default_config_path());
-    s.map_frame = p.get_string("map_frame", "map");
-    s.localization_timeout = p.get_double("localization_timeout", 0.5, 0.01, 60.0);
-    s.driven_path_spacing = p.get_double("driven_path_spacing", 0.1, 0.0, 100.0);
-    const std::vector<std::string> sections = {"path_following"};
-    const YAML::Node root = merged_config(p, s.config, sections);
-    p.finish();
-    const std::string text = to_text(root);
-    controller = wiln::control::read_controller_config(
-        wiln::config::Document::from_string(text, s.config + " + parameters").section("path_following"));
-    p.set_config_tree(root, sections);
-    p.declare_all();
-  } catch (const std::exception& e) {
-    fail(kNode, e.what());
-  }
+  configure_node(
+      kNode, {"path_following"},
+      [&](Params& p) {
+        s.config = p.get_string("config", default_config_path());
+        s.map_frame = p.get_string("map_frame", "map");
+        s.localization_timeout = p.get_double("localization_timeout", 0.5, 0.01, 60.0);
+        s.driven_path_spacing = p.get_double("driven_path_spacing", 0.1, 0.0, 100.0);
+        return s.config;
+      },
+      [&](const YAML::Node&, const std::string& text, const std::string& origin) {
+        controller = wiln::control::read_controller_config(
+            wiln::config::Document::from_string(text, origin).section("path_following"));
+      });
   Follower follower(s, controller);
   ros::spin();
   return 0;

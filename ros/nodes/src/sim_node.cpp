@@ -316,36 +316,33 @@ int main(int argc, char** argv) {
   ros::NodeHandle nh;
   Settings s;
   wiln::sim::SimConfig config;
-  try {
-    Params p(kNode);
-    s.config = p.get_string("config", "");
-    s.world = p.get_string("world", "");
-    s.world_seed = p.get_int("world_seed", 3, 0, 1 << 30);
-    s.seed = p.get_int("seed", 1, 0, 1 << 30);
-    s.path = p.get_string("path", "C");
-    if (s.path != "A" && s.path != "B" && s.path != "C") throw wiln::Error("parameter ~path must be A, B or C");
-    s.rate = p.get_double("rate", 1.0, 0.0, 100.0);
-    s.epoch = p.get_double("epoch", 1e9, 1.0, 4e9);
-    s.step = p.get_double("step", 0.05, 0.01, 1.0);
-    s.cmd_timeout = p.get_double("cmd_timeout", 0.5, 0.0, 60.0);
-    s.sync_topic = p.get_string("sync_topic", "");
-    s.sync_timeout = p.get_double("sync_timeout", 5.0, 0.01, 600.0);
-    s.operator_duration = p.get_double("operator_duration", 0.0, 0.0, 1e6);
-    s.start_x = p.get_double("start_x", NAN, -1e6, 1e6);
-    s.start_y = p.get_double("start_y", NAN, -1e6, 1e6);
-    s.start_yaw = p.get_double("start_yaw", NAN, -10, 10);
-    s.robot_frame = p.get_string("robot_frame", "base_link");
-    s.odom_frame = p.get_string("odom_frame", "odom");
-    s.world_frame = p.get_string("world_frame", "world");
-    const std::vector<std::string> sections = {"sim"};
-    const YAML::Node root = merged_config(p, s.config, sections);
-    p.finish();
-    config = wiln::sim::read_sim_config(wiln::config::Section(root, "").child("sim"));
-    p.set_config_tree(root, sections);
-    p.declare_all();
-  } catch (const std::exception& e) {
-    fail(kNode, e.what());
-  }
+  configure_node(
+      kNode, {"sim"},
+      [&](Params& p) {
+        s.config = p.get_string("config", "");
+        s.world = p.get_string("world", "");
+        s.world_seed = p.get_int("world_seed", 3, 0, 1 << 30);
+        s.seed = p.get_int("seed", 1, 0, 1 << 30);
+        s.path = p.get_string("path", "C");
+        if (s.path != "A" && s.path != "B" && s.path != "C") throw wiln::Error("parameter ~path must be A, B or C");
+        s.rate = p.get_double("rate", 1.0, 0.0, 100.0);
+        s.epoch = p.get_double("epoch", 1e9, 1.0, 4e9);
+        s.step = p.get_double("step", 0.05, 0.01, 1.0);
+        s.cmd_timeout = p.get_double("cmd_timeout", 0.5, 0.0, 60.0);
+        s.sync_topic = p.get_string("sync_topic", "");
+        s.sync_timeout = p.get_double("sync_timeout", 5.0, 0.01, 600.0);
+        s.operator_duration = p.get_double("operator_duration", 0.0, 0.0, 1e6);
+        s.start_x = p.get_double("start_x", NAN, -1e6, 1e6);
+        s.start_y = p.get_double("start_y", NAN, -1e6, 1e6);
+        s.start_yaw = p.get_double("start_yaw", NAN, -10, 10);
+        s.robot_frame = p.get_string("robot_frame", "base_link");
+        s.odom_frame = p.get_string("odom_frame", "odom");
+        s.world_frame = p.get_string("world_frame", "world");
+        return s.config;
+      },
+      [&](const YAML::Node& root, const std::string&, const std::string&) {
+        config = wiln::sim::read_sim_config(wiln::config::Section(root, "").child("sim"));
+      });
   SimNode node(s, config);
   return node.run();
 }
