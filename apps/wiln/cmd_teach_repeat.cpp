@@ -114,24 +114,31 @@ int run_replay(const PhaseArgs& a, wiln::closed_loop::ReplayMode mode) {
   return teach || r.summary.completed ? 0 : 1;
 }
 
-int run_teach(const PhaseArgs& a) {
-  if (!a.recording.empty() || !a.bag.bag.empty()) return run_replay(a, wiln::closed_loop::ReplayMode::Teach);
+// A phase in a simulated world: the options both phases share, a progress bar, the summary.
+template <class Options, class Run>
+wiln::closed_loop::RunOutcome run_in_world(const PhaseArgs& a, const char* phase, Options o, Run run) {
   const auto pipeline = wiln::teach_repeat::load_pipeline_config(a.config);
   const auto world = wiln::sim::load_world(a.world);
-  wiln::closed_loop::TeachRunOptions o;
-  o.path = a.path;
   o.db = a.db;
   o.map_name = a.name;
-  o.replace = a.replace;
   o.days_after = a.days_after;
-  o.duration = a.duration;
   o.seed = a.seed;
   o.out = a.out;
   wiln::cli::ProgressBar bar(a.quiet);
   o.progress = [&](double f, const std::string& what) { bar.update(f, what); };
-  const auto r = wiln::closed_loop::run_teach(world, sim_config(a), pipeline, o);
+  const auto r = run(world, sim_config(a), pipeline, o);
   bar.done();
-  if (!a.quiet) print_summary("teach", r);
+  if (!a.quiet) print_summary(phase, r);
+  return r;
+}
+
+int run_teach(const PhaseArgs& a) {
+  if (!a.recording.empty() || !a.bag.bag.empty()) return run_replay(a, wiln::closed_loop::ReplayMode::Teach);
+  wiln::closed_loop::TeachRunOptions o;
+  o.path = a.path;
+  o.replace = a.replace;
+  o.duration = a.duration;
+  const auto r = run_in_world(a, "teach", o, [](const auto&... x) { return wiln::closed_loop::run_teach(x...); });
   return r.summary.completed || a.duration > 0 ? 0 : 1;
 }
 
@@ -141,20 +148,9 @@ int run_repeat(const PhaseArgs& a) {
     if (!a.quiet) std::printf("repeat of a recording: offline localization (`wiln localize`), commands not applied\n");
     return run_replay(a, wiln::closed_loop::ReplayMode::Localize);
   }
-  const auto pipeline = wiln::teach_repeat::load_pipeline_config(a.config);
-  const auto world = wiln::sim::load_world(a.world);
   wiln::closed_loop::RepeatRunOptions o;
-  o.db = a.db;
-  o.map_name = a.name;
   o.from_end = a.from_end;
-  o.days_after = a.days_after;
-  o.seed = a.seed;
-  o.out = a.out;
-  wiln::cli::ProgressBar bar(a.quiet);
-  o.progress = [&](double f, const std::string& what) { bar.update(f, what); };
-  const auto r = wiln::closed_loop::run_repeat(world, sim_config(a), pipeline, o);
-  bar.done();
-  if (!a.quiet) print_summary("repeat", r);
+  const auto r = run_in_world(a, "repeat", o, [](const auto&... x) { return wiln::closed_loop::run_repeat(x...); });
   return r.summary.completed ? 0 : 1;
 }
 

@@ -163,3 +163,36 @@ TEST(CliReplay, RecordingProblemsAreNamed) {
   o = wiln_run("teach --world " + r.p("w") + " --recording " + r.p("repeat_rec") + " --db " + r.p("z.db"));
   EXPECT_NE(o.status, 0);
 }
+
+// The simulated-world phases on the command line: the path taught from the recording repeated closed loop in
+// the same world (the robot steered by the controller), and a short teach driven in the world itself.
+TEST(CliReplay, TeachAndRepeatInAWorldWriteTheirSummaries) {
+  auto& r = runs();
+  ASSERT_EQ(r.teach.status, 0) << r.teach.text;
+  const auto rep = wiln_run("repeat --world " + r.p("w") + " --db " + r.p("maps.db") + " --name C --quiet --out " +
+                            r.p("repeat_world"));
+  ASSERT_EQ(rep.status, 0) << rep.text;
+  const YAML::Node s = YAML::LoadFile((r.dir / "repeat_world" / "summary.json").string());
+  for (const char* k : {"distance_m", "completed", "interventions", "collisions", "cross_track_median_m",
+                        "cross_track_max_m", "localization_error_median_m", "localization_error_max_m",
+                        "processing_ms_median", "processing_ms_p99"})
+    EXPECT_TRUE(s[k].IsDefined()) << k;
+  EXPECT_TRUE(s["completed"].as<bool>());
+  EXPECT_EQ(s["interventions"].size(), 0u);
+  EXPECT_EQ(s["collisions"].as<int>(), 0);
+  EXPECT_GT(s["distance_m"].as<double>(), 3.0);
+  EXPECT_LT(s["cross_track_max_m"].as<double>(), 0.3);
+  EXPECT_LT(s["localization_error_max_m"].as<double>(), 0.15);
+  EXPECT_TRUE(fs::exists(r.dir / "repeat_world" / "sweeps.csv"));
+
+  const auto teach = wiln_run("teach --world " + r.p("w") + " --path C --duration 3 --name C3 --quiet --db " +
+                              r.p("world.db") + " --out " + r.p("teach_world"));
+  ASSERT_EQ(teach.status, 0) << teach.text;
+  EXPECT_TRUE(has(wiln_run("map info " + r.p("world.db")), "C3")) ;
+  EXPECT_LT(summary_value(r.dir / "teach_world" / "summary.json", "localization_error_max_m"), 0.10);
+  // The name is taken now: a second teach under it is refused unless --replace.
+  const auto again = wiln_run("teach --world " + r.p("w") + " --path C --duration 1 --name C3 --quiet --db " +
+                              r.p("world.db"));
+  EXPECT_NE(again.status, 0);
+  EXPECT_TRUE(has(again, "C3")) << again.text;
+}
