@@ -20,6 +20,24 @@ namespace wiln::store {
 
 using detail::Query;
 using detail::ReadScope;
+
+namespace {
+// Every row `s` gives for the map whose id is bound as its first parameter, each turned into a T by `row`.
+// Columns 0–2 of a cell row: its (i, j, k).
+CellKey cell_key(Query& q) {
+  return {static_cast<std::int32_t>(q.i64(0)), static_cast<std::int32_t>(q.i64(1)), static_cast<std::int32_t>(q.i64(2))};
+}
+
+template <class T, class Row>
+std::vector<T> rows_of_map(const detail::Statement& s, const std::string& file, std::int64_t map_id, const std::string& doing,
+                           Row row) {
+  Query q(s, file, doing);
+  q.bind(1, map_id);
+  std::vector<T> out;
+  while (q.step()) out.push_back(row(q));
+  return out;
+}
+}  // namespace
 using detail::Statement;
 using detail::WriteTransaction;
 
@@ -756,34 +774,23 @@ std::vector<std::optional<PointCloud>> MapDatabase::read_cells(const std::string
 
 std::vector<CellKey> MapDatabase::cell_keys(const std::string& map) const {
   ReadScope rs(db_, name_);
-  const std::int64_t id = map_id(map);
-  std::vector<CellKey> keys;
-  Query q(st_->cell_keys, name_, "listing the cells of map '" + map + "'");
-  q.bind(1, id);
-  while (q.step())
-    keys.push_back({static_cast<std::int32_t>(q.i64(0)), static_cast<std::int32_t>(q.i64(1)),
-                    static_cast<std::int32_t>(q.i64(2))});
-  return keys;
+  return rows_of_map<CellKey>(st_->cell_keys, name_, map_id(map), "listing the cells of map '" + map + "'",
+                              [](Query& q) { return cell_key(q); });
 }
 
 std::vector<CellEntry> MapDatabase::cell_entries(const std::string& map) const {
   ReadScope rs(db_, name_);
-  const std::int64_t id = map_id(map);
-  std::vector<CellEntry> out;
-  Query q(st_->cell_entries, name_, "listing the cells of map '" + map + "'");
-  q.bind(1, id);
-  while (q.step()) {
+  return rows_of_map<CellEntry>(st_->cell_entries, name_, map_id(map), "listing the cells of map '" + map + "'", [](Query& q) {
     CellEntry e;
-    e.key = {static_cast<std::int32_t>(q.i64(0)), static_cast<std::int32_t>(q.i64(1)), static_cast<std::int32_t>(q.i64(2))};
+    e.key = cell_key(q);
     e.points = q.i64(3);
     e.bytes = q.i64(4);
     e.box = Eigen::AlignedBox3f(Eigen::Vector3f(static_cast<float>(q.real(5)), static_cast<float>(q.real(6)),
                                                 static_cast<float>(q.real(7))),
                                 Eigen::Vector3f(static_cast<float>(q.real(8)), static_cast<float>(q.real(9)),
                                                 static_cast<float>(q.real(10))));
-    out.push_back(e);
-  }
-  return out;
+    return e;
+  });
 }
 
 std::int64_t MapDatabase::cell_points(const std::string& map, const CellKey& key) const {
@@ -905,21 +912,13 @@ ReferenceTrajectory MapDatabase::read_trajectory(const std::string& map, const s
 
 std::vector<std::string> MapDatabase::trajectories(const std::string& map) const {
   ReadScope rs(db_, name_);
-  const std::int64_t id = map_id(map);
-  std::vector<std::string> names;
-  Query q(st_->traj_names, name_, "listing the trajectories of map '" + map + "'");
-  q.bind(1, id);
-  while (q.step()) names.push_back(q.text(0));
-  return names;
+  return rows_of_map<std::string>(st_->traj_names, name_, map_id(map), "listing the trajectories of map '" + map + "'",
+                                  [](Query& q) { return q.text(0); });
 }
 
 std::vector<TrajectoryInfo> MapDatabase::trajectory_infos(const std::string& map) const {
   ReadScope rs(db_, name_);
-  const std::int64_t id = map_id(map);
-  std::vector<TrajectoryInfo> out;
-  Query q(st_->traj_infos, name_, "listing the trajectories of map '" + map + "'");
-  q.bind(1, id);
-  while (q.step()) {
+  return rows_of_map<TrajectoryInfo>(st_->traj_infos, name_, map_id(map), "listing the trajectories of map '" + map + "'", [](Query& q) {
     TrajectoryInfo t;
     t.name = q.text(0);
     t.poses = q.i64(1);
@@ -928,9 +927,8 @@ std::vector<TrajectoryInfo> MapDatabase::trajectory_infos(const std::string& map
     t.created_utc = q.text(4);
     t.t_start = q.real(5);
     t.t_end = q.real(6);
-    out.push_back(t);
-  }
-  return out;
+    return t;
+  });
 }
 
 // ——— check ————————————————————————————————————————————————————————————————————————————————————————————————
