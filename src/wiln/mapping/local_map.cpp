@@ -236,75 +236,52 @@ bool LocalMap::any_within(const Eigen::Vector3f& p, float radius) const {
         if ((b->points[i].position - p).squaredNorm() < r2 && !(b->points[i].flags & MapPoint::kRemoved)) return true;
     }
   }
-  const Eigen::Vector3i vmin = voxel_of(p - Eigen::Vector3f::Constant(radius));
-  const Eigen::Vector3i vmax = voxel_of(p + Eigen::Vector3f::Constant(radius));
-  const Eigen::Vector3i bmin(floor_div(vmin.x(), n), floor_div(vmin.y(), n), floor_div(vmin.z(), n));
-  const Eigen::Vector3i bmax(floor_div(vmax.x(), n), floor_div(vmax.y(), n), floor_div(vmax.z(), n));
-  for (int bx = bmin.x(); bx <= bmax.x(); ++bx)
-    for (int by = bmin.y(); by <= bmax.y(); ++by)
-      for (int bz = bmin.z(); bz <= bmax.z(); ++bz) {
-        const Block* b = find_block(Eigen::Vector3i(bx, by, bz));
-        if (!b || b->points.empty()) continue;
-        for (std::size_t i = b->indexed; i < b->points.size(); ++i)
-          if ((b->points[i].position - p).squaredNorm() < r2 && !(b->points[i].flags & MapPoint::kRemoved)) return true;
-        if (b->indexed == 0) continue;
-        const Eigen::Vector3i base = b->index * n;
-        const Eigen::Vector3i lo = (vmin - base).cwiseMax(b->vlo), hi = (vmax - base).cwiseMin(b->vhi);
-        for (int x = lo.x(); x <= hi.x(); ++x)
-          for (int y = lo.y(); y <= hi.y(); ++y)
-            for (int z = lo.z(); z <= hi.z(); ++z) {
-              const auto [first, last] = b->voxel_range((x * n + y) * n + z);
-              for (std::uint32_t i = first; i < last; ++i)
-                if ((b->points[i].position - p).squaredNorm() < r2 && !(b->points[i].flags & MapPoint::kRemoved))
-                  return true;
-            }
-      }
-  return false;
+  auto close = [&](const MapPoint& q) { return (q.position - p).squaredNorm() < r2 && !(q.flags & MapPoint::kRemoved); };
+  bool found = false;
+  for_each_run(
+      voxel_of(p - Eigen::Vector3f::Constant(radius)), voxel_of(p + Eigen::Vector3f::Constant(radius)),
+      [&](const Block& b, const Eigen::Vector3i&, const Eigen::Vector3i&) {
+        // This update's new points (the tail) are not indexed yet: look at them all.
+        for (std::size_t i = b.indexed; i < b.points.size() && !found; ++i) found = close(b.points[i]);
+        return !found;
+      },
+      [&](const Block& b, std::uint32_t first, std::uint32_t last) {
+        for (std::uint32_t i = first; i < last && !found; ++i) found = close(b.points[i]);
+        return !found;
+      });
+  return found;
 }
 
 void LocalMap::knn(const Eigen::Vector3f& p, int k, float max_distance, float start_radius, Neighbours& out) const {
   out.sq_distance.resize(static_cast<std::size_t>(k));
   out.point.resize(static_cast<std::size_t>(k));
-  const int n = g_.voxels_per_block;
   const float max2 = max_distance * max_distance;
   float R = std::clamp(start_radius, static_cast<float>(g_.voxel_size) * 0.5f, max_distance);
   for (;;) {
     out.count = 0;
-    const Eigen::Vector3i vmin = voxel_of(p - Eigen::Vector3f::Constant(R));
-    const Eigen::Vector3i vmax = voxel_of(p + Eigen::Vector3f::Constant(R));
-    const Eigen::Vector3i bmin(floor_div(vmin.x(), n), floor_div(vmin.y(), n), floor_div(vmin.z(), n));
-    const Eigen::Vector3i bmax(floor_div(vmax.x(), n), floor_div(vmax.y(), n), floor_div(vmax.z(), n));
-    for (int bx = bmin.x(); bx <= bmax.x(); ++bx)
-      for (int by = bmin.y(); by <= bmax.y(); ++by)
-        for (int bz = bmin.z(); bz <= bmax.z(); ++bz) {
-          const Block* b = find_block(Eigen::Vector3i(bx, by, bz));
-          if (!b || b->indexed == 0) continue;
-          // Only points within R count for exactness; a block whose points all lie farther is skipped.
-          if (b->box.squaredExteriorDistance(p) > R * R * 1.0001f) continue;
-          const Eigen::Vector3i base = b->index * n;
-          const Eigen::Vector3i lo = (vmin - base).cwiseMax(b->vlo), hi = (vmax - base).cwiseMin(b->vhi);
-          if ((lo.array() > hi.array()).any()) continue;
-          for (int x = lo.x(); x <= hi.x(); ++x)
-            for (int y = lo.y(); y <= hi.y(); ++y) {
-                const int v0 = (x * n + y) * n;
-                const auto [first, last] = b->run_range(v0 + lo.z(), v0 + hi.z());
-                for (std::uint32_t i = first; i < last; ++i) {
-                  const MapPoint& q = b->points[i];
-                  const float d2 = (q.position - p).squaredNorm();
-                  if (d2 > max2) continue;  // (after commit() no indexed point is kRemoved)
-                  if (out.count == k && d2 >= out.sq_distance[static_cast<std::size_t>(k - 1)]) continue;
-                  int j = out.count < k ? out.count : k - 1;
-                  while (j > 0 && out.sq_distance[static_cast<std::size_t>(j - 1)] > d2) {
-                    out.sq_distance[static_cast<std::size_t>(j)] = out.sq_distance[static_cast<std::size_t>(j - 1)];
-                    out.point[static_cast<std::size_t>(j)] = out.point[static_cast<std::size_t>(j - 1)];
-                    --j;
-                  }
-                  out.sq_distance[static_cast<std::size_t>(j)] = d2;
-                  out.point[static_cast<std::size_t>(j)] = &q;
-                  if (out.count < k) ++out.count;
-                }
-              }
-        }
+    const float R2 = R * R * 1.0001f;
+    for_each_run(
+        voxel_of(p - Eigen::Vector3f::Constant(R)), voxel_of(p + Eigen::Vector3f::Constant(R)),
+        // Only points within R count for exactness; a block whose points all lie farther is skipped.
+        [&](const Block& b, const Eigen::Vector3i&, const Eigen::Vector3i&) { return b.box.squaredExteriorDistance(p) <= R2; },
+        [&](const Block& b, std::uint32_t first, std::uint32_t last) {
+          for (std::uint32_t i = first; i < last; ++i) {
+            const MapPoint& q = b.points[i];
+            const float d2 = (q.position - p).squaredNorm();
+            if (d2 > max2) continue;  // (after commit() no indexed point is kRemoved)
+            if (out.count == k && d2 >= out.sq_distance[static_cast<std::size_t>(k - 1)]) continue;
+            int j = out.count < k ? out.count : k - 1;
+            while (j > 0 && out.sq_distance[static_cast<std::size_t>(j - 1)] > d2) {
+              out.sq_distance[static_cast<std::size_t>(j)] = out.sq_distance[static_cast<std::size_t>(j - 1)];
+              out.point[static_cast<std::size_t>(j)] = out.point[static_cast<std::size_t>(j - 1)];
+              --j;
+            }
+            out.sq_distance[static_cast<std::size_t>(j)] = d2;
+            out.point[static_cast<std::size_t>(j)] = &q;
+            if (out.count < k) ++out.count;
+          }
+          return true;
+        });
     // Exact when the k-th distance is within the searched cube's inscribed ball, or when the cube covers
     // max_distance; otherwise the k-th distance found bounds the true one: one more pass at that radius.
     if (out.count == k && out.sq_distance[static_cast<std::size_t>(k - 1)] <= R * R) return;

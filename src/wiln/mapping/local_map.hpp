@@ -214,6 +214,21 @@ class LocalMap {
   template <class F>
   void for_each_in_box(const Eigen::Vector3f& lo, const Eigen::Vector3f& hi, F&& f) const;
 
+  // The walk every voxel query shares. For each block with points that holds voxels of [vmin, vmax] (global
+  // voxel indices), `clip(block, lo, hi)` gets the block-local voxel box, already cut to the block's occupied
+  // bounds, and may narrow it or return false to skip the block; then, when the block has indexed points,
+  // `run(block, first, last)` gets for each (x, y) column the contiguous range of its indexed points in the box,
+  // and returns false to end the walk (for_each_run then returns false). Blocks are Block& when the map is not
+  // const, so that a walk may change the points' flags.
+  template <class Clip, class Run>
+  bool for_each_run(const Eigen::Vector3i& vmin, const Eigen::Vector3i& vmax, Clip&& clip, Run&& run) const {
+    return walk_runs(*this, vmin, vmax, clip, run);
+  }
+  template <class Clip, class Run>
+  bool for_each_run(const Eigen::Vector3i& vmin, const Eigen::Vector3i& vmax, Clip&& clip, Run&& run) {
+    return walk_runs(*this, vmin, vmax, clip, run);
+  }
+
   // Appends a new point to its block's tail (creates the cell and block when needed). `point.voxel` is set here.
   // Returns the block (stable until commit() frees it, which it never does for a block holding a point).
   // Throws wiln::Error for a non-finite point or one beyond ±kMaxCoordinate.
@@ -257,6 +272,8 @@ class LocalMap {
     std::array<CellSlot, 16> slots{};
   };
   Cell* lookup_cell(const CellKey& key) const;  // with a small direct-mapped cache
+  template <class Self, class Clip, class Run>
+  static bool walk_runs(Self& self, const Eigen::Vector3i& vmin, const Eigen::Vector3i& vmax, Clip& clip, Run& run);
   Block& block_for(Cell& cell, const Eigen::Vector3i& block_index);
   void invalidate_cache() const;
 
@@ -275,27 +292,37 @@ inline int floor_div(int a, int b) {
   return (a % b != 0 && ((a < 0) != (b < 0))) ? q - 1 : q;
 }
 
-template <class F>
-void LocalMap::for_each_in_box(const Eigen::Vector3f& lo_p, const Eigen::Vector3f& hi_p, F&& f) const {
-  const int n = g_.voxels_per_block;
-  const Eigen::Vector3i vmin = voxel_of(lo_p), vmax = voxel_of(hi_p);
+template <class Self, class Clip, class Run>
+bool LocalMap::walk_runs(Self& self, const Eigen::Vector3i& vmin, const Eigen::Vector3i& vmax, Clip& clip, Run& run) {
+  const int n = self.g_.voxels_per_block;
   const Eigen::Vector3i bmin(floor_div(vmin.x(), n), floor_div(vmin.y(), n), floor_div(vmin.z(), n));
   const Eigen::Vector3i bmax(floor_div(vmax.x(), n), floor_div(vmax.y(), n), floor_div(vmax.z(), n));
   for (int bx = bmin.x(); bx <= bmax.x(); ++bx)
     for (int by = bmin.y(); by <= bmax.y(); ++by)
       for (int bz = bmin.z(); bz <= bmax.z(); ++bz) {
-        const Block* b = find_block(Eigen::Vector3i(bx, by, bz));
-        if (!b || b->indexed == 0) continue;
+        auto* b = self.find_block(Eigen::Vector3i(bx, by, bz));
+        if (!b || b->points.empty()) continue;
         const Eigen::Vector3i base = b->index * n;
-        const Eigen::Vector3i lo = (vmin - base).cwiseMax(b->vlo), hi = (vmax - base).cwiseMin(b->vhi);
-        if ((lo.array() > hi.array()).any()) continue;
+        Eigen::Vector3i lo = (vmin - base).cwiseMax(b->vlo), hi = (vmax - base).cwiseMin(b->vhi);
+        if (!clip(*b, lo, hi) || b->indexed == 0 || (lo.array() > hi.array()).any()) continue;
         for (int x = lo.x(); x <= hi.x(); ++x)
           for (int y = lo.y(); y <= hi.y(); ++y) {
             const int v0 = (x * n + y) * n;
             const auto [first, last] = b->run_range(v0 + lo.z(), v0 + hi.z());
-            for (std::uint32_t i = first; i < last; ++i) f(b->points[i]);
+            if (first < last && !run(*b, first, last)) return false;
           }
       }
+  return true;
+}
+
+template <class F>
+void LocalMap::for_each_in_box(const Eigen::Vector3f& lo_p, const Eigen::Vector3f& hi_p, F&& f) const {
+  for_each_run(
+      voxel_of(lo_p), voxel_of(hi_p), [](const Block&, const Eigen::Vector3i&, const Eigen::Vector3i&) { return true; },
+      [&](const Block& b, std::uint32_t first, std::uint32_t last) {
+        for (std::uint32_t i = first; i < last; ++i) f(b.points[i]);
+        return true;
+      });
 }
 
 }  // namespace wiln::mapping

@@ -17,40 +17,34 @@ std::int64_t mark_changed_neighbourhoods(LocalMap& map, std::span<const Eigen::V
   const float reach = static_cast<float>(options.max_distance);  // no r_k exceeds it
   std::int64_t marked = 0;
   for (const Eigen::Vector3f& x : changed) {
-    const Eigen::Vector3i vmin = map.voxel_of(x - Eigen::Vector3f::Constant(reach));
-    const Eigen::Vector3i vmax = map.voxel_of(x + Eigen::Vector3f::Constant(reach));
-    const Eigen::Vector3i bmin(floor_div(vmin.x(), n), floor_div(vmin.y(), n), floor_div(vmin.z(), n));
-    const Eigen::Vector3i bmax(floor_div(vmax.x(), n), floor_div(vmax.y(), n), floor_div(vmax.z(), n));
-    for (int bx = bmin.x(); bx <= bmax.x(); ++bx)
-      for (int by = bmin.y(); by <= bmax.y(); ++by)
-        for (int bz = bmin.z(); bz <= bmax.z(); ++bz) {
-          Block* b = map.find_block(Eigen::Vector3i(bx, by, bz));
-          if (!b || b->indexed == 0) continue;
-          const float r = std::min(b->max_knn_radius, reach);
-          if (b->box.exteriorDistance(x) > r) continue;
+    map.for_each_run(
+        map.voxel_of(x - Eigen::Vector3f::Constant(reach)), map.voxel_of(x + Eigen::Vector3f::Constant(reach)),
+        [&](Block& b, Eigen::Vector3i& lo, Eigen::Vector3i& hi) {
+          const float r = std::min(b.max_knn_radius, reach);
+          if (b.indexed == 0 || b.box.exteriorDistance(x) > r) return false;
           // Only the voxels within this block's largest neighbourhood radius of x can hold an affected point.
-          const Eigen::Vector3i lo = (map.voxel_of(x - Eigen::Vector3f::Constant(r)) - b->index * n).cwiseMax(b->vlo);
-          const Eigen::Vector3i hi = (map.voxel_of(x + Eigen::Vector3f::Constant(r)) - b->index * n).cwiseMin(b->vhi);
-          bool hit = false;
-          for (int vx = lo.x(); vx <= hi.x(); ++vx)
-            for (int vy = lo.y(); vy <= hi.y(); ++vy) {
-              const int v0 = (vx * n + vy) * n;
-              const auto [first, last] = b->run_range(v0 + lo.z(), v0 + hi.z());
-              for (std::uint32_t i = first; i < last; ++i) {
-                MapPoint& m = b->points[i];
-                if (m.flags & (MapPoint::kNew | MapPoint::kDirty)) continue;
-                if ((m.position - x).squaredNorm() <= m.knn_radius * m.knn_radius) {
-                  m.flags |= MapPoint::kDirty;
-                  ++marked;
-                  hit = true;
-                }
-              }
+          const Eigen::Vector3i base = b.index * n;
+          lo = lo.cwiseMax(map.voxel_of(x - Eigen::Vector3f::Constant(r)) - base);
+          hi = hi.cwiseMin(map.voxel_of(x + Eigen::Vector3f::Constant(r)) - base);
+          return true;
+        },
+        [&](Block& b, std::uint32_t first, std::uint32_t last) {
+          bool any = false;
+          for (std::uint32_t i = first; i < last; ++i) {
+            MapPoint& m = b.points[i];
+            if (m.flags & (MapPoint::kNew | MapPoint::kDirty)) continue;
+            if ((m.position - x).squaredNorm() <= m.knn_radius * m.knn_radius) {
+              m.flags |= MapPoint::kDirty;
+              ++marked;
+              any = true;
             }
-          if (hit && !b->normals_pending) {
-            b->normals_pending = true;
-            pending.push_back(b);
           }
-        }
+          if (any && !b.normals_pending) {
+            b.normals_pending = true;
+            pending.push_back(&b);
+          }
+          return true;
+        });
   }
   return marked;
 }
