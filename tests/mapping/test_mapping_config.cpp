@@ -52,13 +52,14 @@ TEST(MappingConfig, PartFileHasEveryKeyWithTheDefaults) {
   EXPECT_EQ(c.update_condition, d.update_condition);
   EXPECT_EQ(c.reference.radius, d.reference.radius);
   EXPECT_EQ(c.reference.rebuild_distance, d.reference.rebuild_distance);
+  EXPECT_EQ(c.reference.rebuild_every, d.reference.rebuild_every);
   // Every key the reader knows appears in the file (commented-out input_filters and value aside).
   std::ifstream in(path);
   std::stringstream text;
   text << in.rdbuf();
   for (const char* key : {"min_distance_new_point", "cell_size", "sensor_range", "buffer_cells", "rewindow_cells",
                           "knn", "min_planarity_ratio", "max_distance", "enabled", "tau_d", "prior", "alpha", "beta",
-                          "beam_half_angle", "eps_a", "eps_d", "type", "value", "radius", "rebuild_distance",
+                          "beam_half_angle", "eps_a", "eps_d", "type", "value", "radius", "rebuild_distance", "rebuild_every",
                           "background", "input_filters"})
     EXPECT_NE(text.str().find(std::string(key) + ":"), std::string::npos) << key;
 }

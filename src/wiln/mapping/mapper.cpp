@@ -84,7 +84,10 @@ std::shared_ptr<const registration::Reference> Mapper::reference(std::uint64_t m
 
 ReferenceSnapshot Mapper::reference_snapshot() const { return builder_->latest(); }
 
-void Mapper::maybe_request_reference(const Eigen::Vector3d& sensor, bool changed) {
+void Mapper::maybe_request_reference(const Eigen::Vector3d& sensor, bool changed, bool map_update) {
+  if (map_update && requested_ > 0 && version_ - requested_ < static_cast<std::uint64_t>(config_.reference.rebuild_every) &&
+      (config_.reference.radius <= 0 || (sensor - requested_center_).norm() <= config_.reference.rebuild_distance))
+    return;  // teach: the snapshot in use is recent enough (reference.rebuild_every)
   bool need = changed || requested_ < version_;
   if (!need && config_.reference.radius > 0 && version_ > 0 &&
       (sensor - requested_center_).norm() > config_.reference.rebuild_distance)
@@ -236,7 +239,7 @@ MapUpdateStats Mapper::update(const PointCloud& scan, const Isometry3& T, std::o
     st.map_points = map_.size();
     st.loaded_cells = static_cast<std::int64_t>(map_.cell_count());
   }
-  maybe_request_reference(sensor, true);
+  maybe_request_reference(sensor, true, /*map_update=*/true);
   st.total_ms = ms_since(t0);
   st.cpu_ms = thread_cpu_ms() - c0;
   return st;

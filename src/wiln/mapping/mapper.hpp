@@ -102,7 +102,7 @@ class Mapper {
  private:
   bool should_update(const Isometry3& T, double stamp, std::optional<double> overlap) const;
   void follow(const Eigen::Vector3d& sensor, MapUpdateStats* stats);  // voxel manager; caller holds the lock
-  void maybe_request_reference(const Eigen::Vector3d& sensor, bool changed);
+  void maybe_request_reference(const Eigen::Vector3d& sensor, bool changed, bool map_update = false);
   void initial_load(const Eigen::Vector3d& sensor);
   void check_pose(const Isometry3& T) const;
 

@@ -76,6 +76,7 @@ MappingConfig read_mapping_config(config::Section s) {
     auto r = s.child("reference");
     c.reference.radius = r.number("radius", 100.0, 0.0, 1e5);
     c.reference.rebuild_distance = r.number("rebuild_distance", 10.0, 0.0, 1e5);
+    c.reference.rebuild_every = r.integer("rebuild_every", c.reference.rebuild_every, 1, 1000);
     c.reference.background = r.flag("background", true);
     r.finish();
   }
