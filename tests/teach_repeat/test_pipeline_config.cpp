@@ -33,6 +33,27 @@ TEST(PipelineConfig, ShippedFileReadsEverySectionWithTable1Values) {
   EXPECT_FALSE(c.yaml.empty());
 }
 
+// config/profiles/one-core.yaml changes η_s and ρ only (BENCHMARKS.md measures what it buys and costs).
+TEST(PipelineConfig, OneCoreProfileChangesOnlyTheSamplingAndTheMapDensity) {
+  const auto p = teach_repeat::load_pipeline_config((test::source_dir() / "config" / "profiles" / "one-core.yaml").string());
+  const auto d = teach_repeat::load_pipeline_config("");
+  EXPECT_DOUBLE_EQ(p.mapping.min_distance_new_point, 0.2);
+  double ratio = -1;
+  ASSERT_EQ(p.localizer.icp.reading_filters.size(), d.localizer.icp.reading_filters.size());
+  for (std::size_t i = 0; i < p.localizer.icp.reading_filters.size(); ++i) {
+    EXPECT_EQ(p.localizer.icp.reading_filters[i]->name(), d.localizer.icp.reading_filters[i]->name());
+    if (auto* r = dynamic_cast<const registration::RandomSamplingFilter*>(p.localizer.icp.reading_filters[i].get()))
+      ratio = r->ratio();
+  }
+  EXPECT_DOUBLE_EQ(ratio, 0.15);
+  EXPECT_EQ(p.mapping.surface_normals.knn, d.mapping.surface_normals.knn);
+  EXPECT_DOUBLE_EQ(p.mapping.dynamic_filter.threshold, d.mapping.dynamic_filter.threshold);
+  EXPECT_DOUBLE_EQ(p.mapping.cell_size, d.mapping.cell_size);
+  EXPECT_DOUBLE_EQ(p.localizer.icp.trimmed_ratio, d.localizer.icp.trimmed_ratio);
+  EXPECT_DOUBLE_EQ(p.controller.v_nom, d.controller.v_nom);
+  EXPECT_DOUBLE_EQ(p.recorder.d_ref, d.recorder.d_ref);
+}
+
 TEST(PipelineConfig, DefaultsWithoutAFileAreTheSame) {
   const auto c = teach_repeat::load_pipeline_config("");
   EXPECT_DOUBLE_EQ(c.mapping.min_distance_new_point, 0.1);
