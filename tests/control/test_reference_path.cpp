@@ -117,6 +117,28 @@ TEST(ReferencePath, ReversedTurnsHeadingsByPiAndKeepsDrivingDirections) {
   for (std::size_t i = 0; i < p.size(); ++i) EXPECT_NEAR(wrap_angle(rr.poses()[i].yaw - p.poses()[i].yaw), 0, 1e-9);
 }
 
+// The closed loop reverses the teach's ground-truth trajectory for a repeat from the end with the same function
+// the path uses (a 2-segment round trip once failed there: "segment id 0 follows 1").
+TEST(ReferencePath, ReversedTrajectoryIsTheReversedPathsTrajectory) {
+  ReferenceTrajectory t = make_trajectory(line(0, 0, 0, 10.0));
+  append(t, make_trajectory(line(10, 0, 0, 3.0), -1, 1, 100.0));
+  const ReferenceTrajectory r = reversed(t);
+  ASSERT_EQ(r.size(), t.size());
+  const ReferencePath path_reversed = ReferencePath(t).reversed();
+  for (std::size_t i = 0; i < r.size(); ++i) {
+    EXPECT_EQ(r[i].segment, path_reversed.trajectory()[i].segment);
+    EXPECT_EQ(r[i].direction, t[t.size() - 1 - i].direction);
+    EXPECT_EQ(r[i].t, path_reversed.trajectory()[i].t);
+    EXPECT_TRUE(r[i].pose.isApprox(path_reversed.trajectory()[i].pose, 1e-12));
+    if (i > 0) {
+      EXPECT_GE(r[i].segment, r[i - 1].segment);
+      EXPECT_GT(r[i].t, r[i - 1].t);
+    }
+  }
+  EXPECT_NO_THROW(ReferencePath{r});
+  EXPECT_TRUE(reversed(ReferenceTrajectory{}).empty());
+}
+
 TEST(ReferencePath, CurvatureFromTenNeighboursWithNoisyTeachPoses) {
   WILN_SEEDED_RNG();
   std::normal_distribution<double> yaw_noise(0.0, 0.005), pos_noise(0.0, 0.01);

@@ -24,7 +24,6 @@ namespace wiln::closed_loop {
 
 using detail::finish_run;
 using detail::pose_distance;
-using detail::reversed_truth;
 using detail::sweep_row;
 
 namespace {
@@ -182,7 +181,7 @@ RunOutcome run_repeat(const sim::World& base, const sim::SimConfig& sim_config,
                   ", this world has seed " + std::to_string(base.seed));
     truth_path = db.read_trajectory(o.map_name, kTruthTrajectory);
   }
-  if (o.from_end) truth_path = reversed_truth(truth_path);
+  if (o.from_end) truth_path = reversed(truth_path);  // as the path is (index i: the same instant)
 
   sim::World world = prepared_world(base, o.days_after, sim_config);
   if (o.days_after > 0) scene = nullptr;

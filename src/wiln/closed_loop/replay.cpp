@@ -183,7 +183,7 @@ Replay::Replay(ReplayMode mode, const teach_repeat::PipelineConfig& pipeline, co
     }
     s_->repeat = std::make_unique<teach_repeat::RepeatSession>(pipeline, options.db, options.map_name, options.from_end);
     if (!s_->truth_path.empty()) {
-      if (options.from_end) s_->truth_path = detail::reversed_truth(s_->truth_path);
+      if (options.from_end) s_->truth_path = reversed(s_->truth_path);
       if (s_->truth_path.size() != s_->repeat->path().trajectory().size())
         throw Error("replay: map '" + options.map_name + "': its ground-truth trajectory does not match its path");
       s_->true_path.emplace(s_->truth_path);

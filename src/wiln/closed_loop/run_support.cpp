@@ -38,13 +38,4 @@ RunOutcome finish_run(const analysis::RunSeries& series, const std::filesystem::
   return outcome;
 }
 
-// A reference trajectory followed from its end: the same transformation ReferencePath::reversed() applies
-// (reverse order, each pose turned by π about its own z axis), so index i of both stays the same instant.
-ReferenceTrajectory reversed_truth(const ReferenceTrajectory& truth) {
-  ReferenceTrajectory out(truth.rbegin(), truth.rend());
-  const Eigen::Matrix3d turn = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  for (auto& p : out) p.pose.linear() = p.pose.linear() * turn;
-  return out;
-}
-
 }  // namespace wiln::closed_loop::detail

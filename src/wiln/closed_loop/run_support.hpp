@@ -24,8 +24,4 @@ analysis::SweepRecord sweep_row(const teach_repeat::SweepRecord& rec, double t, 
 RunOutcome finish_run(const analysis::RunSeries& series, const std::filesystem::path& out, const std::string& map,
                       std::chrono::steady_clock::time_point wall0);
 
-// A reference trajectory followed from its end: the same transformation ReferencePath::reversed() applies
-// (reverse order, each pose turned by π about its own z axis), so index i of both stays the same instant.
-ReferenceTrajectory reversed_truth(const ReferenceTrajectory& truth);
-
 }  // namespace wiln::closed_loop::detail

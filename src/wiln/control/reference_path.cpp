@@ -131,21 +131,7 @@ double ReferencePath::heading_at(std::size_t index, double u) const {
   return wrap_angle(poses_[index].heading + u * wrap_angle(poses_[j].heading - poses_[index].heading));
 }
 
-ReferencePath ReferencePath::reversed() const {
-  ReferenceTrajectory r;
-  r.reserve(trajectory_.size());
-  const std::int32_t last_segment = trajectory_.back().segment, first_segment = trajectory_.front().segment;
-  const double t_last = trajectory_.back().t;
-  const Eigen::Matrix3d flip = Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  for (auto it = trajectory_.rbegin(); it != trajectory_.rend(); ++it) {
-    ReferencePose p = *it;
-    p.t = t_last - it->t;
-    p.pose.linear() = it->pose.linear() * flip;  // robot turned about its own z axis: yaw + π
-    p.segment = first_segment + (last_segment - it->segment);
-    r.push_back(p);
-  }
-  return ReferencePath(std::move(r), options_);
-}
+ReferencePath ReferencePath::reversed() const { return ReferencePath(wiln::reversed(trajectory_), options_); }
 
 Projection ReferencePath::project_edges(const Pose2D& robot, std::size_t segment, std::size_t first,
                                         std::size_t last, double prefer_s) const {

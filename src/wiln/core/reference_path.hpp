@@ -19,4 +19,10 @@ struct ReferencePose {
 
 using ReferenceTrajectory = std::vector<ReferencePose>;
 
+// The trajectory followed from its end (repeat from the end, report §4.3's A' and B'): reverse order, each pose
+// turned by π about its own z axis (the robot drives the route the other way round, in the same direction of
+// travel per segment), times counted back from the end, segment ids renumbered so that they increase again.
+// Pose i of the result is pose n − 1 − i of the input.
+ReferenceTrajectory reversed(const ReferenceTrajectory& trajectory);
+
 }  // namespace wiln
