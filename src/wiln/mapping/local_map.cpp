@@ -270,15 +270,7 @@ void LocalMap::knn(const Eigen::Vector3f& p, int k, float max_distance, float st
             const float d2 = (q.position - p).squaredNorm();
             if (d2 > max2) continue;  // (after commit() no indexed point is kRemoved)
             if (out.count == k && d2 >= out.sq_distance[static_cast<std::size_t>(k - 1)]) continue;
-            int j = out.count < k ? out.count : k - 1;
-            while (j > 0 && out.sq_distance[static_cast<std::size_t>(j - 1)] > d2) {
-              out.sq_distance[static_cast<std::size_t>(j)] = out.sq_distance[static_cast<std::size_t>(j - 1)];
-              out.point[static_cast<std::size_t>(j)] = out.point[static_cast<std::size_t>(j - 1)];
-              --j;
-            }
-            out.sq_distance[static_cast<std::size_t>(j)] = d2;
-            out.point[static_cast<std::size_t>(j)] = &q;
-            if (out.count < k) ++out.count;
+            out.insert(d2, &q, k);
           }
           return true;
         });

@@ -155,8 +155,21 @@ struct Cell {
 // Up to k neighbours, ascending distance.
 struct Neighbours {
   int count = 0;
-  std::vector<float> sq_distance;
+  std::vector<float> sq_distance;  // ascending; sized k by the search
   std::vector<const MapPoint*> point;
+  // Inserts a candidate at squared distance d2 into the k best so far (sorted insertion; the caller has
+  // checked that it beats the k-th when the list is full).
+  void insert(float d2, const MapPoint* q, int k) {
+    int j = count < k ? count : k - 1;
+    while (j > 0 && sq_distance[static_cast<std::size_t>(j - 1)] > d2) {
+      sq_distance[static_cast<std::size_t>(j)] = sq_distance[static_cast<std::size_t>(j - 1)];
+      point[static_cast<std::size_t>(j)] = point[static_cast<std::size_t>(j - 1)];
+      --j;
+    }
+    sq_distance[static_cast<std::size_t>(j)] = d2;
+    point[static_cast<std::size_t>(j)] = q;
+    if (count < k) ++count;
+  }
 };
 
 class LocalMap {

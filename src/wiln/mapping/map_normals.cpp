@@ -134,15 +134,7 @@ NormalStats update_normals(LocalMap& map, std::span<Block* const> pending, const
         const float dx = sc.cx[c] - px, dy = sc.cy[c] - py, dz = sc.cz[c] - pz;
         const float d2 = dx * dx + dy * dy + dz * dz;
         if (d2 > worst || (nb.count == k && d2 >= worst)) continue;
-        int q = nb.count < k ? nb.count : k - 1;
-        while (q > 0 && nb.sq_distance[static_cast<std::size_t>(q - 1)] > d2) {
-          nb.sq_distance[static_cast<std::size_t>(q)] = nb.sq_distance[static_cast<std::size_t>(q - 1)];
-          nb.point[static_cast<std::size_t>(q)] = nb.point[static_cast<std::size_t>(q - 1)];
-          --q;
-        }
-        nb.sq_distance[static_cast<std::size_t>(q)] = d2;
-        nb.point[static_cast<std::size_t>(q)] = sc.cand[c];
-        if (nb.count < k) ++nb.count;
+        nb.insert(d2, sc.cand[c], k);
         if (nb.count == k) worst = nb.sq_distance[static_cast<std::size_t>(k - 1)];
       }
       // Exact when the k-th neighbour is within R (everything within R was gathered), or when R covers
