@@ -20,11 +20,13 @@
 #include <cstdlib>
 #include <cstdio>
 #include <filesystem>
+#include <map>
 #include <fstream>
 #include <memory>
 #include <numeric>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <unistd.h>
@@ -128,22 +130,69 @@ ForestMap& forest_map() {
   return m;
 }
 
+// Per-sweep costs and work of a series of map updates, reported as benchmark counters (medians for times,
+// means for counts).
+class UpdateTally {
+ public:
+  void add(const MapUpdateStats& st) {
+    total_.push_back(st.total_ms);
+    cpu_.push_back(st.cpu_ms);
+    dyn_.push_back(st.dynamic_ms);
+    ins_.push_back(st.insert_ms);
+    nrm_.push_back(st.normals_ms);
+    vox_.push_back(st.voxel_ms);
+    const std::pair<const char*, double> counts[] = {
+        {"map_updated", static_cast<double>(st.dynamic.points_updated)},
+        {"map_occluded", static_cast<double>(st.dynamic.points_occluded)},
+        {"map_searched", static_cast<double>(st.dynamic.points_searched)},
+        {"map_no_beam", static_cast<double>(st.dynamic.points_no_beam)},
+        {"map_short_beam", static_cast<double>(st.dynamic.points_short_beam)},
+        {"map_in_range", static_cast<double>(st.dynamic.points_in_range)},
+        {"scan_points", static_cast<double>(st.scan_points)},
+        {"inserted", static_cast<double>(st.inserted)},
+        {"normals", static_cast<double>(st.normals)},
+        {"dirty", static_cast<double>(st.dirty)},
+        {"normal_searches", static_cast<double>(st.normal_searches)},
+        {"removed", static_cast<double>(st.removed)}};
+    for (const auto& [name, value] : counts) sums_[name] += value;
+    culled_ += static_cast<double>(st.dynamic.blocks_culled);
+    blocks_ += static_cast<double>(st.dynamic.blocks_in_range);
+  }
+  std::size_t sweeps() const { return total_.size(); }
+  void report(benchmark::State& state, const std::string& prefix) const {
+    if (total_.empty()) return;
+    const double n = static_cast<double>(total_.size());
+    state.counters[prefix + "median_ms"] = percentile(total_, 0.5);
+    state.counters[prefix + "median_cpu_ms"] = percentile(cpu_, 0.5);
+    state.counters[prefix + "p90_ms"] = percentile(total_, 0.9);
+    state.counters[prefix + "max_ms"] = percentile(total_, 1.0);
+    // Stage times: CPU time of the calling thread (with more than one thread the workers' share is not counted).
+    state.counters[prefix + "dynamic_ms"] = percentile(dyn_, 0.5);
+    state.counters[prefix + "insert_ms"] = percentile(ins_, 0.5);
+    state.counters[prefix + "normals_ms"] = percentile(nrm_, 0.5);
+    state.counters[prefix + "voxel_ms"] = percentile(vox_, 0.5);
+    for (const auto& [name, sum] : sums_) state.counters[prefix + name] = sum / n;
+    state.counters[prefix + "blocks_culled_pct"] = blocks_ > 0 ? 100.0 * culled_ / blocks_ : 0;
+  }
+
+ private:
+  std::vector<double> total_, cpu_, dyn_, ins_, nrm_, vox_;
+  std::map<std::string, double> sums_;
+  double culled_ = 0, blocks_ = 0;
+};
+
 void BM_MapUpdateForest(benchmark::State& state) {
   ForestMap& fm = forest_map();  // warm-up with every core
   const int threads = static_cast<int>(state.range(0));
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
   Mapper& mapper = *fm.mapper;
-  std::vector<double> total, cpu, dyn, ins, nrm, vox;
-  double updated = 0, occluded = 0, searched = 0, no_beam = 0, short_beam = 0, inserted = 0, normals = 0, dirty = 0, nsearch = 0,
-         removed = 0, in_range = 0, culled = 0, blocks = 0, scan_pts = 0;
   const double s0 = fm.s;
   // WILN_BENCH_AB=1: odd sweeps run the query paths as they were before (mapping::detail::legacy_paths: no
   // occupancy early-out in run_range, no own-voxel-first ρ check), even sweeps the current ones: old and new on
-  // neighbouring sweeps of the same run (same map, same load), reported as old_* counters; the other counters are
-  // the new sweeps only.
+  // neighbouring sweeps of the same run (same map, same load), reported with the old_ prefix; the other
+  // counters are the new sweeps only.
   const bool ab = std::getenv("WILN_BENCH_AB") && std::atoi(std::getenv("WILN_BENCH_AB")) != 0;
-  std::vector<double> old_cpu, old_dyn, old_ins, old_nrm;
-  double old_normals = 0, old_inserted = 0, old_updated = 0, old_removed = 0, old_n = 0;
+  UpdateTally current, legacy_tally;
   int sweep = 0;
   for (auto _ : state) {
     state.PauseTiming();
@@ -155,76 +204,14 @@ void BM_MapUpdateForest(benchmark::State& state) {
     state.ResumeTiming();
     const MapUpdateStats st = mapper.update(scan, T);
     mapping::detail::legacy_paths = false;
-    if (legacy) {
-      old_cpu.push_back(st.cpu_ms);
-      old_dyn.push_back(st.dynamic_ms);
-      old_ins.push_back(st.insert_ms);
-      old_nrm.push_back(st.normals_ms);
-      old_normals += static_cast<double>(st.normals);
-      old_inserted += static_cast<double>(st.inserted);
-      old_updated += static_cast<double>(st.dynamic.points_updated);
-      old_removed += static_cast<double>(st.removed);
-      ++old_n;
-      continue;
-    }
-    total.push_back(st.total_ms);
-    cpu.push_back(st.cpu_ms);
-    updated += static_cast<double>(st.dynamic.points_updated);
-    occluded += static_cast<double>(st.dynamic.points_occluded);
-    searched += static_cast<double>(st.dynamic.points_searched);
-    no_beam += static_cast<double>(st.dynamic.points_no_beam);
-    short_beam += static_cast<double>(st.dynamic.points_short_beam);
-    dyn.push_back(st.dynamic_ms);
-    ins.push_back(st.insert_ms);
-    nrm.push_back(st.normals_ms);
-    vox.push_back(st.voxel_ms);
-    inserted += static_cast<double>(st.inserted);
-    normals += static_cast<double>(st.normals);
-    dirty += static_cast<double>(st.dirty);
-    nsearch += static_cast<double>(st.normal_searches);
-    removed += static_cast<double>(st.removed);
-    in_range += static_cast<double>(st.dynamic.points_in_range);
-    culled += static_cast<double>(st.dynamic.blocks_culled);
-    blocks += static_cast<double>(st.dynamic.blocks_in_range);
-    scan_pts += static_cast<double>(st.scan_points);
+    (legacy ? legacy_tally : current).add(st);
   }
-  const double n = static_cast<double>(total.size());
   state.counters["threads"] = threads;
   state.counters["path_m"] = s0;
-  state.counters["median_ms"] = percentile(total, 0.5);
-  state.counters["median_cpu_ms"] = percentile(cpu, 0.5);
-  state.counters["map_updated"] = updated / n;
-  state.counters["map_occluded"] = occluded / n;
-  state.counters["map_searched"] = searched / n;
-  state.counters["map_no_beam"] = no_beam / n;
-  state.counters["map_short_beam"] = short_beam / n;
-  state.counters["p90_ms"] = percentile(total, 0.9);
-  state.counters["max_ms"] = percentile(total, 1.0);
-  // Stage times: CPU time of the calling thread (with more than one thread the workers' share is not counted).
-  state.counters["dynamic_ms"] = percentile(dyn, 0.5);
-  state.counters["insert_ms"] = percentile(ins, 0.5);
-  state.counters["normals_ms"] = percentile(nrm, 0.5);
-  state.counters["voxel_ms"] = percentile(vox, 0.5);
-  state.counters["scan_points"] = scan_pts / n;
-  state.counters["inserted"] = inserted / n;
-  state.counters["normals"] = normals / n;
-  state.counters["dirty"] = dirty / n;
-  state.counters["normal_searches"] = nsearch / n;
-  state.counters["removed"] = removed / n;
-  state.counters["map_in_range"] = in_range / n;
-  state.counters["blocks_culled_pct"] = blocks > 0 ? 100.0 * culled / blocks : 0;
+  current.report(state, "");
   state.counters["local_points"] = static_cast<double>(mapper.local_points());
   state.counters["warmup_s"] = fm.warm_seconds;
-  if (old_n > 0) {
-    state.counters["old_median_cpu_ms"] = percentile(old_cpu, 0.5);
-    state.counters["old_dynamic_ms"] = percentile(old_dyn, 0.5);
-    state.counters["old_insert_ms"] = percentile(old_ins, 0.5);
-    state.counters["old_normals_ms"] = percentile(old_nrm, 0.5);
-    state.counters["old_normals"] = old_normals / old_n;
-    state.counters["old_inserted"] = old_inserted / old_n;
-    state.counters["old_map_updated"] = old_updated / old_n;
-    state.counters["old_removed"] = old_removed / old_n;
-  }
+  if (legacy_tally.sweeps() > 0) legacy_tally.report(state, "old_");
 }
 
 // ---- memory over a long drive --------------------------------------------------------------------------------

@@ -126,7 +126,7 @@ mapping:                           # §3.3–3.4: the map 𝒢𝒬 (docs/mapping
   reference:                       # the ICP reference snapshot (docs/mapping.md)
     radius: 100.0                  # m around the sensor (0 = whole local map); ≥ sensor_range + d_max + drift
     rebuild_distance: 10.0         # m the sensor may move before a cropped snapshot is rebuilt
-    rebuild_every: 8               # teach: map updates between snapshot requests (docs/mapping.md; 1 = every update)
+    rebuild_every: 8               # teach: sweeps between snapshot requests while the map changes (docs/mapping.md; 1 = every sweep)
     background: true               # build snapshots off the hot path (false: inside update())
   # input_filters:                 # robot-body removal before insertion; absent: registration's bounding boxes
   #   - bounding_box: {x_min: -1.5, x_max: 0.5, y_min: -1.0, y_max: 1.0, z_min: -1.0, z_max: 0.5, remove_inside: true}

@@ -24,6 +24,7 @@ namespace wiln::closed_loop {
 
 using detail::finish_run;
 using detail::pose_distance;
+using detail::project_truth;
 using detail::sweep_row;
 
 namespace {
@@ -230,7 +231,7 @@ RunOutcome run_repeat(const sim::World& base, const sim::SimConfig& sim_config,
     feed(repeat, out);
     const Isometry3 true_pose = truth.at(simulator.time());
     const auto tp = control::planar(true_pose);
-    true_proj = true_proj ? true_path.project_local(tp, *true_proj, 3.0, 1.0) : true_path.project_global(tp, 0.5);
+    true_proj = project_truth(true_path, tp, true_proj, repeat.last_control().diagnostics);
 
     // The operator gives the pose after the settle time, and again after repositioning.
     if (!pose_given && simulator.time() >= kSettle && repeat.prior_ready() && simulator.time() >= resume_at) {

@@ -140,7 +140,7 @@ struct Replay::State {
     if (true_path && !truth.empty()) {
       const Isometry3 world_robot = truth.at(t);
       const auto tp = control::planar(world_robot);
-      true_proj = true_proj ? true_path->project_local(tp, *true_proj, 3.0, 1.0) : true_path->project_global(tp, 0.5);
+      true_proj = detail::project_truth(*true_path, tp, true_proj, ctl.diagnostics);
       row.cross_track_true = true_proj->cross_track;
       // The map's local frame at reference pose i (closed_loop.hpp): where the teach believed that place was.
       const std::size_t i = std::min(ctl.diagnostics.index, truth_path.size() - 1);

@@ -1,10 +1,29 @@
 #include "wiln/closed_loop/run_support.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include <Eigen/Geometry>
 
 namespace wiln::closed_loop::detail {
+
+control::Projection project_truth(const control::ReferencePath& true_path, const control::Pose2D& robot,
+                                  const std::optional<control::Projection>& previous,
+                                  const control::ControlDiagnostics& controller) {
+  constexpr double kForward = 3.0, kBackward = 1.0;  // m of path searched around the previous projection
+  if (!previous) return true_path.project_global(robot, 0.5);
+  const auto& segments = true_path.segments();
+  if (previous->segment == controller.segment || controller.segment >= segments.size())
+    return true_path.project_local(robot, *previous, kForward, kBackward);
+  // The controller moved to another segment: search the true path around the pose it projects on (the true
+  // path holds the truth at the reference path's poses, so indices correspond).
+  const control::PathSegment& g = segments[controller.segment];
+  control::Projection anchor;
+  anchor.segment = controller.segment;
+  anchor.index = std::clamp(controller.index, g.begin, g.end - 1);
+  anchor.s = true_path.poses()[anchor.index].s;
+  return true_path.project_local(robot, anchor, kForward, kBackward);
+}
 
 analysis::SweepRecord sweep_row(const teach_repeat::SweepRecord& rec, double t, double distance) {
   analysis::SweepRecord row;

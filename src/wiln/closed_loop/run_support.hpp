@@ -3,9 +3,12 @@
 // the run folder, and the ground-truth conventions of closed_loop.hpp. Internal to closed_loop.
 #include <chrono>
 #include <filesystem>
+#include <optional>
 #include <string>
 
 #include "wiln/analysis/run_series.hpp"
+#include "wiln/control/oe_controller.hpp"
+#include "wiln/control/reference_path.hpp"
 #include "wiln/closed_loop/closed_loop.hpp"
 #include "wiln/core/reference_path.hpp"
 #include "wiln/core/transform.hpp"
@@ -16,6 +19,13 @@ namespace wiln::closed_loop::detail {
 inline double pose_distance(const Isometry3& a, const Isometry3& b) {
   return (a.translation() - b.translation()).norm();
 }
+
+// The true pose projected on the taught true path, tracked from its previous projection and kept on the
+// segment the controller follows: a round trip's two passes overlap, and a projection left on the first pass
+// would measure the second against it (ending a from-the-end repeat of C with a 1 m "error" at the goal).
+control::Projection project_truth(const control::ReferencePath& true_path, const control::Pose2D& robot,
+                                  const std::optional<control::Projection>& previous,
+                                  const control::ControlDiagnostics& controller);
 
 // The per-sweep CSV row of a processed sweep (localization, ICP, costs); the caller adds the errors it knows.
 analysis::SweepRecord sweep_row(const teach_repeat::SweepRecord& rec, double t, double distance);

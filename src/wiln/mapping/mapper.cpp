@@ -75,27 +75,32 @@ std::shared_ptr<const registration::Reference> Mapper::reference() const {
 
 std::shared_ptr<const registration::Reference> Mapper::reference(std::uint64_t max_age) {
   const std::uint64_t target = version_ > max_age ? version_ - max_age : 0;
-  if (builder_->requested_version() < target || requested_ == 0) {
-    requested_ = version_;
-    builder_->request(version_, requested_center_);
-  }
+  if (builder_->requested_version() < target || requested_ == 0) request_reference(requested_center_);
   return builder_->wait_for(target).reference;
 }
 
 ReferenceSnapshot Mapper::reference_snapshot() const { return builder_->latest(); }
 
-void Mapper::maybe_request_reference(const Eigen::Vector3d& sensor, bool changed, bool map_update) {
-  if (map_update && requested_ > 0 && version_ - requested_ < static_cast<std::uint64_t>(config_.reference.rebuild_every) &&
-      (config_.reference.radius <= 0 || (sensor - requested_center_).norm() <= config_.reference.rebuild_distance))
-    return;  // teach: the snapshot in use is recent enough (reference.rebuild_every)
-  bool need = changed || requested_ < version_;
-  if (!need && config_.reference.radius > 0 && version_ > 0 &&
-      (sensor - requested_center_).norm() > config_.reference.rebuild_distance)
-    need = true;  // a cropped snapshot must follow the sensor even when the map does not change (repeat)
-  if (!need) return;
+void Mapper::request_reference(const Eigen::Vector3d& center) {
   requested_ = version_;
-  requested_center_ = sensor;
-  builder_->request(version_, sensor);
+  requested_center_ = center;
+  sweeps_since_request_ = 0;
+  builder_->request(version_, center);
+}
+
+void Mapper::maybe_request_reference(const Eigen::Vector3d& sensor, bool cells_changed) {
+  // One rule for every sweep, whatever the update condition: a new snapshot is asked for when there is none,
+  // when cells were loaded or unloaded (the snapshot would lack or keep whole cells), when a cropped snapshot's
+  // centre is rebuild_distance behind, or when the map changed and rebuild_every sweeps passed since the last
+  // request (teach: insertions and removals reach the ICP at most rebuild_every sweeps late).
+  ++sweeps_since_request_;
+  if (version_ == 0) return;  // nothing mapped or loaded yet
+  const bool none = requested_ == 0;
+  const bool moved = config_.reference.radius > 0 &&
+                     (sensor - requested_center_).norm() > config_.reference.rebuild_distance;
+  const bool stale = requested_ < version_ &&
+                     sweeps_since_request_ >= static_cast<std::uint64_t>(config_.reference.rebuild_every);
+  if (none || cells_changed || moved || stale) request_reference(sensor);
 }
 
 void Mapper::follow(const Eigen::Vector3d& sensor, MapUpdateStats* st) {
@@ -239,7 +244,7 @@ MapUpdateStats Mapper::update(const PointCloud& scan, const Isometry3& T, std::o
     st.map_points = map_.size();
     st.loaded_cells = static_cast<std::int64_t>(map_.cell_count());
   }
-  maybe_request_reference(sensor, true, /*map_update=*/true);
+  maybe_request_reference(sensor, changed);
   st.total_ms = ms_since(t0);
   st.cpu_ms = thread_cpu_ms() - c0;
   return st;

@@ -102,7 +102,9 @@ class Mapper {
  private:
   bool should_update(const Isometry3& T, double stamp, std::optional<double> overlap) const;
   void follow(const Eigen::Vector3d& sensor, MapUpdateStats* stats);  // voxel manager; caller holds the lock
-  void maybe_request_reference(const Eigen::Vector3d& sensor, bool changed, bool map_update = false);
+  // Once per sweep (and after cells were attached): asks the builder for a snapshot when the rule says so.
+  void maybe_request_reference(const Eigen::Vector3d& sensor, bool cells_changed);
+  void request_reference(const Eigen::Vector3d& center);
   void initial_load(const Eigen::Vector3d& sensor);
   void check_pose(const Isometry3& T) const;
 
@@ -115,7 +117,8 @@ class Mapper {
   DynamicPointFilter dynamic_;
   std::unique_ptr<ReferenceBuilder> builder_;
   std::uint64_t version_ = 0;
-  std::uint64_t requested_ = 0;
+  std::uint64_t requested_ = 0;              // the map version of the last snapshot request
+  std::uint64_t sweeps_since_request_ = 0;   // maybe_request_reference calls since it
   Eigen::Vector3d requested_center_ = Eigen::Vector3d::Zero();
   bool started_ = false;
   bool have_update_ = false;

@@ -53,7 +53,8 @@ struct ReferenceSnapshotOptions {
   // A new snapshot is taken when the map changed, or (cropped snapshots) when the sensor moved this far from
   // the last snapshot's centre.
   double rebuild_distance = 10.0;  // m
-  // Teach: a map update asks for a new snapshot only every this many map versions (1 = after every update). A
+  // Teach: while the map changes, a new snapshot is asked for once every this many sweeps, whatever the update
+  // condition (1 = after every sweep that changed the map). A
   // build over a forest map takes ≈ 4 sweeps of CPU, so at 1 the builder never rests and costs a second core
   // as much as the rest of the teach; the snapshot the ICP uses is a few sweeps old either way (docs/mapping.md
   // measures both). Loading or unloading cells always asks at once.

@@ -1,0 +1,74 @@
+// The ground-truth measurements of a run (closed_loop/run_support): the true cross-track error is measured on
+// the segment the controller follows, so that a round trip whose passes overlap is measured pass by pass.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <optional>
+
+#include "wiln/closed_loop/run_support.hpp"
+
+using namespace wiln;
+
+namespace {
+
+// A round trip as a teach of path C records it: out along +x from (1, 0) to (20, 0), then back along −x to
+// (0, 0), one metre past where it started. Poses every 5 cm (d_ref), two segments, both driven forwards.
+ReferenceTrajectory round_trip() {
+  ReferenceTrajectory t;
+  auto add = [&](double x, double yaw, int segment) {
+    ReferencePose p;
+    p.t = static_cast<double>(t.size()) * 0.05;
+    p.pose = Isometry3::Identity();
+    p.pose.translation() = Eigen::Vector3d(x, 0, 0);
+    p.pose.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    p.segment = segment;
+    t.push_back(p);
+  };
+  for (int i = 0; i <= 380; ++i) add(1.0 + 0.05 * i, 0.0, 0);
+  for (int i = 0; i <= 400; ++i) add(20.0 - 0.05 * i, std::numbers::pi, 1);
+  return t;
+}
+
+}  // namespace
+
+TEST(RunSupport, TrueCrossTrackFollowsTheControllersSegmentOnARoundTrip) {
+  const control::ReferencePath path(round_trip());
+  ASSERT_EQ(path.segments().size(), 2u);
+  // The robot drives the whole trip 0.05 m left of its path; the controller switches to the return segment
+  // at the turn.
+  const double offset = 0.05;
+  std::optional<control::Projection> proj, stuck;
+  control::ControlDiagnostics diag;
+  double worst = 0, worst_stuck = 0;
+  for (double s = 0; s <= 39.0 + 1e-9; s += 0.1) {
+    const bool out = s <= 19.0;
+    control::Pose2D robot;
+    robot.x = out ? 1.0 + s : 20.0 - (s - 19.0);
+    robot.y = out ? offset : -offset;
+    robot.yaw = out ? 0.0 : std::numbers::pi;
+    diag.segment = out ? 0 : 1;
+    diag.index = out ? static_cast<std::size_t>(std::lround(s / 0.05)) : 381 + static_cast<std::size_t>(std::lround((s - 19.0) / 0.05));
+    proj = closed_loop::detail::project_truth(path, robot, proj, diag);
+    EXPECT_EQ(proj->segment, diag.segment) << "at s = " << s;
+    worst = std::max(worst, std::abs(proj->cross_track - offset));
+    // What a projection that never leaves its first segment measures (the defect this replaces).
+    control::ControlDiagnostics first;
+    stuck = closed_loop::detail::project_truth(path, robot, stuck, first);
+    worst_stuck = std::max(worst_stuck, std::abs(stuck->cross_track - offset));
+  }
+  EXPECT_LT(worst, 1e-9);
+  // The last metre of the return lies beyond the first segment's start: measured against it, the error grows
+  // to the distance from that start (≈ 1 m at the goal).
+  EXPECT_GT(worst_stuck, 0.9);
+}
+
+TEST(RunSupport, TrueCrossTrackStartsGloballyAndKeepsToItsSegment) {
+  const control::ReferencePath path(round_trip());
+  control::ControlDiagnostics diag;  // before the pose is given: segment 0, index 0
+  control::Pose2D robot{1.2, 0.3, 0.0};
+  const auto p = closed_loop::detail::project_truth(path, robot, std::nullopt, diag);
+  EXPECT_EQ(p.segment, 0u);
+  EXPECT_NEAR(p.cross_track, 0.3, 1e-9);
+  EXPECT_NEAR(p.s, 0.2, 1e-9);
+}
