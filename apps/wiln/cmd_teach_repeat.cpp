@@ -109,6 +109,10 @@ int run_replay(const PhaseArgs& a, wiln::closed_loop::ReplayMode mode) {
                 static_cast<long long>(c.sweeps_received), static_cast<long long>(c.sweeps_processed),
                 static_cast<long long>(c.dropped_before_start), static_cast<long long>(c.dropped_uncovered),
                 static_cast<long long>(c.dropped_empty), static_cast<long long>(c.dropped_after_stop));
+    if (c.sweeps_without_truth > 0)
+      std::printf("  ground truth: %lld sweeps outside its coverage (their errors are unknown)%s\n",
+                  static_cast<long long>(c.sweeps_without_truth),
+                  teach && !c.truth_path_saved ? "; the true path was not stored with the map" : "");
   }
   if (c.sweeps_processed == 0) throw Error("no sweep could be processed (no IMU before the sweeps, or empty sweeps)");
   return teach || r.summary.completed ? 0 : 1;

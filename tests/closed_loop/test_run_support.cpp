@@ -7,6 +7,8 @@
 #include <optional>
 
 #include "wiln/closed_loop/run_support.hpp"
+#include "wiln/closed_loop/truth_buffer.hpp"
+#include "wiln/control/oe_controller.hpp"
 
 using namespace wiln;
 
@@ -71,4 +73,42 @@ TEST(RunSupport, TrueCrossTrackStartsGloballyAndKeepsToItsSegment) {
   EXPECT_EQ(p.segment, 0u);
   EXPECT_NEAR(p.cross_track, 0.3, 1e-9);
   EXPECT_NEAR(p.s, 0.2, 1e-9);
+}
+
+TEST(RunSupport, TruthIsKnownOnlyWhereTheStreamCoversIt) {
+  closed_loop::TruthBuffer truth;
+  auto at_x = [](double x) {
+    Isometry3 T = Isometry3::Identity();
+    T.translation().x() = x;
+    return T;
+  };
+  for (int i = 0; i <= 10; ++i) truth.add(0.1 * i, at_x(0.1 * i));  // 0 … 1 s, 10 Hz
+  truth.add(5.0, at_x(5.0));                                      // then a 4 s drop-out
+  ASSERT_TRUE(truth.covered(0.55));
+  EXPECT_NEAR(truth.covered(0.55)->translation().x(), 0.55, 1e-12);
+  EXPECT_TRUE(truth.covered(-0.05));   // within the edge tolerance
+  EXPECT_FALSE(truth.covered(-0.5));   // before the stream
+  EXPECT_FALSE(truth.covered(3.0));    // inside the drop-out: no frozen pose
+  EXPECT_TRUE(truth.covered(5.05));
+  EXPECT_FALSE(truth.covered(7.0));    // after the stream ended
+  // `at` still clamps (the simulator's truth, which covers every step).
+  EXPECT_NEAR(truth.at(7.0).translation().x(), 5.0, 1e-12);
+}
+
+TEST(RunSupport, AResumeAlongTheReturnLegStaysOnIt) {
+  // The reposition case of a round trip: the robot is put back on the return leg (0.05 m off the centreline,
+  // facing the way back). A global projection takes the earliest pass near it, the outbound leg; a resume at
+  // the arc length where it stopped keeps it on the return leg.
+  const control::ReferencePath path(round_trip());
+  const control::Pose2D robot{10.0, 0.05, std::numbers::pi};
+  control::OrthogonalExponentialController global(path);
+  global.reset();
+  EXPECT_EQ(global.update(robot).diagnostics.segment, 0u);
+  control::OrthogonalExponentialController resumed(path);
+  const double s_stop = path.segments()[1].s_begin + 10.0;  // x = 10 on the return leg
+  resumed.reset(s_stop);
+  const auto out = resumed.update(robot);
+  EXPECT_EQ(out.diagnostics.segment, 1u);
+  EXPECT_NEAR(out.diagnostics.s, s_stop, 0.1);
+  EXPECT_NEAR(out.diagnostics.cross_track, 0.05, 1e-9);
 }

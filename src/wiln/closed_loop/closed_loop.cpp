@@ -24,6 +24,7 @@ namespace wiln::closed_loop {
 
 using detail::finish_run;
 using detail::pose_distance;
+using detail::add_controller_errors;
 using detail::project_truth;
 using detail::sweep_row;
 
@@ -127,7 +128,7 @@ RunOutcome run_teach(const sim::World& base, const sim::SimConfig& sim_config,
       const double t = rec.localization.t;
       const Isometry3 true_map_robot = world_map.inverse() * truth.at(t);
       analysis::SweepRecord row = sweep_row(rec, t, distance);
-      row.localization_error = pose_distance(rec.localization.map_robot, true_map_robot);
+      if (rec.localization.has_pose) row.localization_error = pose_distance(rec.localization.map_robot, true_map_robot);
       series.add(row);
     }
     for (const auto& e : out.events)
@@ -238,7 +239,11 @@ RunOutcome run_repeat(const sim::World& base, const sim::SimConfig& sim_config,
       const std::size_t i = pending_reposition == SIZE_MAX ? 0 : pending_reposition;
       const Isometry3 given = pending_reposition == SIZE_MAX ? path.trajectory()[i].pose * o.given_pose_offset
                                                              : path.trajectory()[i].pose;
-      repeat.give_pose(given, repeat.prior_newest());
+      // After a reposition the operator knows where along the path the robot stands (a round trip's legs
+      // overlap: a global projection could pick the other leg).
+      std::optional<double> along;
+      if (pending_reposition != SIZE_MAX) along = path.poses()[i].s;
+      repeat.give_pose(given, repeat.prior_newest(), along);
       pose_given = true;
       pending_reposition = SIZE_MAX;
     }
@@ -256,10 +261,9 @@ RunOutcome run_repeat(const sim::World& base, const sim::SimConfig& sim_config,
       const Isometry3 map_world = path.trajectory()[i].pose * truth_path[i].pose.inverse();
       const Isometry3 truth_in_map = map_world * truth.at(t);
       analysis::SweepRecord row = sweep_row(rec, t, distance);
-      row.cross_track = ctl.diagnostics.cross_track;
+      add_controller_errors(row, repeat);
       row.cross_track_true = true_proj->cross_track;
-      row.heading_error = ctl.diagnostics.theta_e;
-      row.localization_error = pose_distance(rec.localization.map_robot, truth_in_map);
+      if (rec.localization.has_pose) row.localization_error = pose_distance(rec.localization.map_robot, truth_in_map);
       series.add(row);
     }
     for (const auto& e : out.events)
@@ -270,13 +274,14 @@ RunOutcome run_repeat(const sim::World& base, const sim::SimConfig& sim_config,
         // The operator walks up, puts the robot back on the path where it stopped (the true taught pose
         // nearest to it) and gives its pose again, as the report's operators did.
         series.add_intervention(e.kind == "refused" ? "initialization refused: " + e.cause : e.cause, distance);
-        if (static_cast<int>(series.interventions.size()) > o.max_interventions) {
+        if (static_cast<int>(series.interventions.size()) >= o.max_interventions) {
           done = true;
           break;
         }
         std::size_t j = true_proj->nearest_pose;
         const auto q = place(j);
         simulator.teleport(q.x, q.y, q.yaw);
+        prev = Eigen::Vector2d(q.x, q.y);  // the operator carried it: not distance driven
         true_proj.reset();
         pending_reposition = j;
         pose_given = false;

@@ -118,34 +118,38 @@ struct Replay::State {
   void process_teach(PointCloud sweep) {
     auto rec = teach->process_sweep(std::move(sweep));
     const double t = rec.localization.t;
-    step_distance(rec.localization.map_robot);
+    if (rec.localization.has_pose) step_distance(rec.localization.map_robot);
     analysis::SweepRecord row = detail::sweep_row(rec, t, distance);
-    if (!truth.empty())
-      row.localization_error = pose_distance(rec.localization.map_robot, world_map.inverse() * truth.at(t));
+    if (!truth.empty()) {
+      const auto world_robot = truth.covered(t);
+      if (!world_robot) ++counts.sweeps_without_truth;
+      else if (rec.localization.has_pose)
+        row.localization_error = pose_distance(rec.localization.map_robot, world_map.inverse() * *world_robot);
+    }
     series.add(row);
   }
 
   void process_localize(PointCloud sweep) {
     auto rec = repeat->process_sweep(std::move(sweep));
     const double t = rec.localization.t;
-    step_distance(rec.localization.map_robot);
+    if (rec.localization.has_pose) step_distance(rec.localization.map_robot);
     repeat->command(t);  // the projection and errors at the new pose; the command itself goes nowhere
     const auto& ctl = repeat->last_control();
     analysis::SweepRecord row = detail::sweep_row(rec, t, distance);
-    const auto state = repeat->state();
-    if (state == teach_repeat::RepeatState::Following || state == teach_repeat::RepeatState::GoalReached) {
-      row.cross_track = ctl.diagnostics.cross_track;
-      row.heading_error = ctl.diagnostics.theta_e;
-    }
+    detail::add_controller_errors(row, *repeat);
     if (true_path && !truth.empty()) {
-      const Isometry3 world_robot = truth.at(t);
-      const auto tp = control::planar(world_robot);
-      true_proj = detail::project_truth(*true_path, tp, true_proj, ctl.diagnostics);
-      row.cross_track_true = true_proj->cross_track;
-      // The map's local frame at reference pose i (closed_loop.hpp): where the teach believed that place was.
-      const std::size_t i = std::min(ctl.diagnostics.index, truth_path.size() - 1);
-      const Isometry3 map_world = repeat->path().trajectory()[i].pose * truth_path[i].pose.inverse();
-      row.localization_error = pose_distance(rec.localization.map_robot, map_world * world_robot);
+      if (const auto world_robot = truth.covered(t)) {
+        const auto tp = control::planar(*world_robot);
+        true_proj = detail::project_truth(*true_path, tp, true_proj, ctl.diagnostics);
+        row.cross_track_true = true_proj->cross_track;
+        // The map's local frame at reference pose i (closed_loop.hpp): where the teach believed that place was.
+        const std::size_t i = std::min(ctl.diagnostics.index, truth_path.size() - 1);
+        const Isometry3 map_world = repeat->path().trajectory()[i].pose * truth_path[i].pose.inverse();
+        if (rec.localization.has_pose)
+          row.localization_error = pose_distance(rec.localization.map_robot, map_world * *world_robot);
+      } else {
+        ++counts.sweeps_without_truth;
+      }
     }
     series.add(row);
     for (const auto& e : repeat->take_events()) {
@@ -157,8 +161,11 @@ struct Replay::State {
         break;
       }
       // No operator can put a recorded robot back: the pipeline gets its own dead-reckoned pose again.
+      // Near where it stopped on the path (a round trip's legs overlap: a global projection could pick the
+      // other leg).
       const auto pose = repeat->robot_pose(t);
-      repeat->give_pose(pose ? *pose : rec.localization.map_robot, t);
+      if (pose) repeat->give_pose(*pose, t, ctl.diagnostics.s);
+      else if (rec.localization.has_pose) repeat->give_pose(rec.localization.map_robot, t, ctl.diagnostics.s);
     }
   }
 };
@@ -236,8 +243,13 @@ RunOutcome Replay::finish() {
       std::vector<std::pair<std::string, ReferenceTrajectory>> extra;
       if (!truth) return extra;
       ReferenceTrajectory gt = x_ref;
-      for (auto& p : gt) p.pose = s_->truth.at(p.t);
+      for (auto& p : gt) {
+        const auto world_robot = s_->truth.covered(p.t);
+        if (!world_robot) return extra;  // the truth does not cover the whole path: none rather than a frozen one
+        p.pose = *world_robot;
+      }
       extra.emplace_back(kTruthTrajectory, std::move(gt));
+      s_->counts.truth_path_saved = true;
       return extra;
     });
     s_->series.completed = s_->counts.sweeps_processed > 0;

@@ -56,6 +56,8 @@ struct ReplayCounts {
   std::int64_t dropped_uncovered = 0;     // never covered by the prior (stream ended, queue overflow)
   std::int64_t dropped_empty = 0;         // no point left
   std::int64_t dropped_after_stop = 0;    // localize: after the goal or after the run was abandoned
+  std::int64_t sweeps_without_truth = 0;  // ground truth streamed but not covering the sweep (errors unknown)
+  bool truth_path_saved = false;          // teach: the true path was stored with the map (truth covered it all)
 };
 
 class Replay {

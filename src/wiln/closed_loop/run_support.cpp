@@ -25,6 +25,14 @@ control::Projection project_truth(const control::ReferencePath& true_path, const
   return true_path.project_local(robot, anchor, kForward, kBackward);
 }
 
+void add_controller_errors(analysis::SweepRecord& row, const teach_repeat::RepeatSession& repeat) {
+  const auto state = repeat.state();
+  if (state != teach_repeat::RepeatState::Following && state != teach_repeat::RepeatState::GoalReached) return;
+  const auto& d = repeat.last_control().diagnostics;
+  row.cross_track = d.cross_track;
+  row.heading_error = d.theta_e;
+}
+
 analysis::SweepRecord sweep_row(const teach_repeat::SweepRecord& rec, double t, double distance) {
   analysis::SweepRecord row;
   row.t = t;

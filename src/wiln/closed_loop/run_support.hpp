@@ -12,6 +12,7 @@
 #include "wiln/closed_loop/closed_loop.hpp"
 #include "wiln/core/reference_path.hpp"
 #include "wiln/core/transform.hpp"
+#include "wiln/teach_repeat/repeat_session.hpp"
 #include "wiln/teach_repeat/session.hpp"
 
 namespace wiln::closed_loop::detail {
@@ -26,6 +27,11 @@ inline double pose_distance(const Isometry3& a, const Isometry3& b) {
 control::Projection project_truth(const control::ReferencePath& true_path, const control::Pose2D& robot,
                                   const std::optional<control::Projection>& previous,
                                   const control::ControlDiagnostics& controller);
+
+// The controller's cross-track and heading errors into the row, when they describe the robot's pose: while
+// following the path or at the goal (not while initializing, stopped or waiting for the operator, when the
+// controller's last projection is from before).
+void add_controller_errors(analysis::SweepRecord& row, const teach_repeat::RepeatSession& repeat);
 
 // The per-sweep CSV row of a processed sweep (localization, ICP, costs); the caller adds the errors it knows.
 analysis::SweepRecord sweep_row(const teach_repeat::SweepRecord& rec, double t, double distance);

@@ -2,6 +2,7 @@
 // Ground truth at any time of a run: the simulator's physics steps (10 ms apart) or a recorded ground-truth
 // stream, interpolated linearly in translation and by slerp in rotation. Internal to closed_loop.
 #include <algorithm>
+#include <optional>
 #include <utility>
 #include <vector>
 
@@ -25,7 +26,16 @@ class TruthBuffer {
   }
   bool empty() const { return poses_.empty(); }
   double newest() const { return poses_.empty() ? 0.0 : poses_.back().first; }
-  // Clamped to the first / last pose outside the covered interval.
+  // The truth at t when the stream covers it: within kEdge of its first / last sample, and between two samples
+  // at most kMaxGap apart (a recorded stream that stops, or drops out, gives no truth rather than a frozen one).
+  static constexpr double kEdge = 0.1, kMaxGap = 1.0;  // s
+  std::optional<Isometry3> covered(double t) const {
+    if (poses_.empty() || !(t >= poses_.front().first - kEdge) || !(t <= poses_.back().first + kEdge)) return std::nullopt;
+    auto it = std::lower_bound(poses_.begin(), poses_.end(), t, [](const auto& p, double v) { return p.first < v; });
+    if (it != poses_.begin() && it != poses_.end() && it->first - (it - 1)->first > kMaxGap) return std::nullopt;
+    return at(t);
+  }
+  // Clamped to the first / last pose outside the covered interval (the simulator's truth covers every step).
   Isometry3 at(double t) const {
     if (poses_.empty()) throw Error("ground truth: no pose yet");
     auto it = std::lower_bound(poses_.begin(), poses_.end(), t, [](const auto& p, double v) { return p.first < v; });

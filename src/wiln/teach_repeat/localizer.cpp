@@ -69,6 +69,7 @@ SweepLocalization Localizer::localize(PointCloud& sweep, std::shared_ptr<const r
   }
   out.map_lidar = out.prior_map_lidar;
   out.map_robot = out.prior_map_lidar * config_.prior.robot_to_lidar.inverse();
+  out.has_pose = true;
   if (!reference) {
     out.cause = "no reference map";
     return out;

@@ -49,6 +49,7 @@ struct SweepLocalization {
   Isometry3 prior_map_lidar = Isometry3::Identity();    // T_𝒢ℒ predicted
   Isometry3 map_lidar = Isometry3::Identity();          // T_𝒢ℒ estimated (= prior when rejected)
   Isometry3 map_robot = Isometry3::Identity();          // T_𝒢ℛ at t
+  bool has_pose = false;  // false when deskew or the prior failed: the poses above are then not set (identity)
   double jump_translation = 0, jump_rotation = 0; // |prior⁻¹ · estimate|
   registration::IcpResult icp;
   prior::DeskewReport deskew;

@@ -83,11 +83,12 @@ std::optional<Isometry3> RepeatSession::robot_pose(double t) const {
   return s_->localizer.robot_pose(t);
 }
 
-void RepeatSession::give_pose(const Isometry3& map_robot, double t) {
+void RepeatSession::give_pose(const Isometry3& map_robot, double t, std::optional<double> path_s) {
   auto& s = *s_;
   if (s.state == RepeatState::GoalReached) throw Error("repeat: the goal is already reached");
+  if (path_s && !std::isfinite(*path_s)) throw Error("repeat: the given arc length along the path is not finite");
   s.localizer.initialize(map_robot, t);
-  s.controller.reset();  // project globally from the given pose
+  s.controller.reset(path_s);  // near path_s, or globally from the given pose
   s.state = RepeatState::Initializing;
   s.good_in_row = 0;
   s.attempts = 0;

@@ -49,8 +49,11 @@ class RepeatSession {
   bool prior_ready() const;
   double prior_newest() const;
 
-  // The operator's pose of the robot in the map at t (the report's markers); starts Initializing.
-  void give_pose(const Isometry3& map_robot, double t);
+  // The operator's pose of the robot in the map at t (the report's markers); starts Initializing. `path_s`:
+  // where along the path the robot stands (after a reposition: where it stopped), so that the controller
+  // projects near it; without it, the projection is global (the earliest pass of the path near the pose: on a
+  // round trip whose legs overlap that is the first leg).
+  void give_pose(const Isometry3& map_robot, double t, std::optional<double> path_s = {});
   SweepRecord process_sweep(PointCloud sweep);
   // The command for time t (zero unless Following). Also applies the controller's stops.
   control::ControlOutput command(double t);

@@ -131,7 +131,7 @@ SweepRecord TeachSession::process_sweep(PointCloud sweep) {
     if (stats.updated) ++s.map_updates;
   } else {
     ++s.rejected;
-    s.mapper.localize(loc.map_lidar);  // keep the window following the prior
+    if (loc.has_pose) s.mapper.localize(loc.map_lidar);  // keep the window following the prior
   }
   // The reference path continues through rejected sweeps (on the prior): the robot did drive there.
   if (loc.t > s.recorded_until) s.record_until(loc.t);
