@@ -5,10 +5,12 @@
 #include <cmath>
 #include <numbers>
 #include <optional>
+#include <random>
 
 #include "wiln/closed_loop/run_support.hpp"
 #include "wiln/closed_loop/truth_buffer.hpp"
 #include "wiln/control/oe_controller.hpp"
+#include "test_support.hpp"
 
 using namespace wiln;
 
@@ -111,4 +113,28 @@ TEST(RunSupport, AResumeAlongTheReturnLegStaysOnIt) {
   EXPECT_EQ(out.diagnostics.segment, 1u);
   EXPECT_NEAR(out.diagnostics.s, s_stop, 0.1);
   EXPECT_NEAR(out.diagnostics.cross_track, 0.05, 1e-9);
+}
+
+TEST(RunSupport, DistanceIgnoresJitterAtRestAndCountsMotion) {
+  WILN_SEEDED_RNG();
+  std::normal_distribution<double> jitter(0.0, 0.003);  // 3 mm per sweep: an ICP estimate at rest
+  closed_loop::detail::DistanceCounter at_rest;
+  for (int i = 0; i < 6000; ++i) at_rest.add(Eigen::Vector2d(jitter(rng), jitter(rng)));  // ten minutes at 10 Hz
+  EXPECT_LT(at_rest.total(), 0.1);
+  // A slow drive (0.2 m/s: 2 cm per sweep) along a circle of radius 10 m, with the same jitter: counted to within
+  // one step of the arc length.
+  closed_loop::detail::DistanceCounter driving;
+  const double arc = 0.02;
+  for (int i = 0; i <= 1000; ++i) {
+    const double a = arc * i / 10.0;
+    driving.add(Eigen::Vector2d(10 * std::cos(a) + jitter(rng), 10 * std::sin(a) + jitter(rng)));
+  }
+  EXPECT_NEAR(driving.total(), 20.0, 0.1);
+  // Exact counting (step 0) and a jump that is not counted.
+  closed_loop::detail::DistanceCounter exact(0.0);
+  exact.add({0, 0});
+  exact.add({0.001, 0});
+  exact.jump_to({5, 0});
+  exact.add({5, 0.002});
+  EXPECT_NEAR(exact.total(), 0.003, 1e-12);
 }

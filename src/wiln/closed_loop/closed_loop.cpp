@@ -102,7 +102,8 @@ RunOutcome run_teach(const sim::World& base, const sim::SimConfig& sim_config,
   std::vector<std::pair<double, Isometry3>> truth_at_sweeps;
   const auto wall0 = std::chrono::steady_clock::now();
   const double limit = o.duration > 0 ? o.duration + kSettle : 3.0 * path.length() / sim_config.op.min_speed + 60;
-  Eigen::Vector2d prev(simulator.vehicle().x, simulator.vehicle().y);
+  detail::DistanceCounter odometer(0.0);  // the true path: no jitter to filter out
+  odometer.add(Eigen::Vector2d(simulator.vehicle().x, simulator.vehicle().y));
   double distance = 0, next_progress = 0;
 
   while (simulator.time() < limit && !op.done()) {
@@ -120,8 +121,8 @@ RunOutcome run_teach(const sim::World& base, const sim::SimConfig& sim_config,
       teach.start(Isometry3::Identity(), t0);
     }
     const Eigen::Vector2d p(simulator.vehicle().x, simulator.vehicle().y);
-    distance += (p - prev).norm();
-    prev = p;
+    odometer.add(p);
+    distance = odometer.total();
     for (auto& sweep : out.sweeps) {
       if (!teach.started()) continue;
       auto rec = teach.process_sweep(std::move(sweep));
@@ -213,7 +214,8 @@ RunOutcome run_repeat(const sim::World& base, const sim::SimConfig& sim_config,
   TruthBuffer truth;
   const auto wall0 = std::chrono::steady_clock::now();
   const double limit = kSettle + 3.0 * path.length() / pipeline.controller.v_min + 120;
-  Eigen::Vector2d prev(simulator.vehicle().x, simulator.vehicle().y);
+  detail::DistanceCounter odometer(0.0);  // the true path: no jitter to filter out
+  odometer.add(Eigen::Vector2d(simulator.vehicle().x, simulator.vehicle().y));
   double distance = 0, next_progress = 0, resume_at = -1;
   bool pose_given = false;
   std::optional<control::Projection> true_proj;
@@ -248,8 +250,8 @@ RunOutcome run_repeat(const sim::World& base, const sim::SimConfig& sim_config,
       pending_reposition = SIZE_MAX;
     }
     const Eigen::Vector2d p(simulator.vehicle().x, simulator.vehicle().y);
-    distance += (p - prev).norm();
-    prev = p;
+    odometer.add(p);
+    distance = odometer.total();
 
     for (auto& sweep : out.sweeps) {
       if (!pose_given) continue;
@@ -281,7 +283,7 @@ RunOutcome run_repeat(const sim::World& base, const sim::SimConfig& sim_config,
         std::size_t j = true_proj->nearest_pose;
         const auto q = place(j);
         simulator.teleport(q.x, q.y, q.yaw);
-        prev = Eigen::Vector2d(q.x, q.y);  // the operator carried it: not distance driven
+        odometer.jump_to(Eigen::Vector2d(q.x, q.y));  // the operator carried it: not distance driven
         true_proj.reset();
         pending_reposition = j;
         pose_given = false;

@@ -43,7 +43,7 @@ struct Replay::State {
   std::deque<PointCloud> pending;
   std::optional<double> first_imu;
   bool started = false, stopped = false, finished = false;
-  std::optional<Eigen::Vector3d> last_position;
+  detail::DistanceCounter odometer;  // the distance from the estimated poses (there is no truth to count)
   double distance = 0;
 
   TruthBuffer truth;
@@ -56,9 +56,8 @@ struct Replay::State {
   bool prior_ready() const { return teach ? teach->prior_ready() : repeat->prior_ready(); }
 
   void step_distance(const Isometry3& map_robot) {
-    const Eigen::Vector3d p = map_robot.translation();
-    if (last_position) distance += (p - *last_position).norm();
-    last_position = p;
+    odometer.add(map_robot.translation().head<2>());
+    distance = odometer.total();
   }
 
   // Processes every waiting sweep the prior (and, when ground truth is streamed, the truth) covers.

@@ -17,6 +17,31 @@
 
 namespace wiln::closed_loop::detail {
 
+// Distance driven in the plane, counted in steps of at least `step` (d_ref): an estimated pose's jitter on a
+// robot at rest (millimetres per sweep) would otherwise add up to metres over a long stop. `jump_to` moves the
+// robot without counting (an operator carrying it).
+class DistanceCounter {
+ public:
+  explicit DistanceCounter(double step = 0.05) : step_(step) {}
+  void add(const Eigen::Vector2d& p) {
+    if (!last_) {
+      last_ = p;
+      return;
+    }
+    const double d = (p - *last_).norm();
+    if (d < step_) return;
+    total_ += d;
+    last_ = p;
+  }
+  void jump_to(const Eigen::Vector2d& p) { last_ = p; }
+  double total() const { return total_; }
+
+ private:
+  double step_;
+  std::optional<Eigen::Vector2d> last_;
+  double total_ = 0;
+};
+
 inline double pose_distance(const Isometry3& a, const Isometry3& b) {
   return (a.translation() - b.translation()).norm();
 }
