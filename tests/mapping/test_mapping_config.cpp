@@ -78,6 +78,15 @@ TEST(MappingConfig, UnknownKeyIsAnErrorNamingIt) {
   EXPECT_THROW(parse("mapping: {update_condition: {type: overlap, value: 2.0}}"), ConfigError);
   EXPECT_THROW(parse("mapping: {update_condition: {type: every_scan, value: 3}}"), ConfigError);
   EXPECT_THROW(parse("mapping: {reference: {radius: 50}}"), ConfigError);  // below r: the reading reaches 80 m
+  // The window's buffer must cover how far a bound may lag (points would land in unloaded stored cells).
+  try {
+    parse("mapping: {buffer_cells: 0}");
+    FAIL() << "no error";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("buffer_cells"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(parse("mapping: {buffer_cells: 2, rewindow_cells: 5}"), ConfigError);
+  EXPECT_NO_THROW(parse("mapping: {buffer_cells: 1, rewindow_cells: 2}"));
 }
 
 TEST(MappingConfig, UpdateConditions) {

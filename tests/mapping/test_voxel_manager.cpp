@@ -3,6 +3,7 @@
 // load cycles, repeat only reads, worker errors reach the caller.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
 #include <random>
 #include <set>
@@ -215,6 +216,16 @@ class FailingStorage : public InMemoryCellStorage {
     throw Error("disk full (simulated)");
   }
 };
+
+// Writes fail while `fail` is set (another process holding the database's write lock, a full disk).
+class FlakyStorage : public InMemoryCellStorage {
+ public:
+  std::atomic<bool> fail{false};
+  void write(const std::vector<std::pair<CellKey, const PointCloud*>>& cells) override {
+    if (fail) throw Error("database is locked (simulated)");
+    InMemoryCellStorage::write(cells);
+  }
+};
 }  // namespace
 
 TEST(VoxelManager, WorkerErrorsReachTheCaller) {
@@ -229,8 +240,45 @@ TEST(VoxelManager, WorkerErrorsReachTheCaller) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("disk full"), std::string::npos) << e.what();
   }
-  // Sticky: the next update reports it too (cells could not be saved).
-  EXPECT_THROW(mapper.update(scan, Isometry3(Eigen::Translation3d(500, 0, 0))), Error);
+  // Not sticky for writes: mapping goes on (the cells wait in memory), and every flush reports it again.
+  EXPECT_NO_THROW(mapper.update(scan, Isometry3(Eigen::Translation3d(500, 0, 0))));
+  EXPECT_GT(mapper.voxel_stats().write_failures, 0);
+  EXPECT_THROW(mapper.flush(), Error);
+}
+
+// Writes fail for half of a drive that goes out and comes back over itself: nothing is lost or duplicated —
+// cells that could not be written wait in memory, come back into the map when the window returns to them, and
+// are stored once the storage works again.
+TEST(VoxelManager, AFailedWriteLosesNothing) {
+  WILN_SEEDED_RNG();
+  const MappingConfig cfg = vm_config();
+  auto storage = std::make_shared<FlakyStorage>();
+  const auto path = long_path(rng, 1500, 1.5);
+  std::int64_t total = 0;
+  Mapper teach(cfg, storage, MapMode::Teach);
+  std::uniform_real_distribution<float> u(-30, 30);
+  std::int64_t most_unwritten = 0;
+  for (std::size_t s = 0; s < path.size(); ++s) {
+    storage->fail = s > path.size() / 4 && s < path.size() * 3 / 4;
+    PointCloud scan(40);
+    for (int k = 0; k < 40; ++k) scan.points().col(k) = Eigen::Vector3f(u(rng), u(rng), u(rng) * 0.2f);
+    total += teach.update(scan, Isometry3(Eigen::Translation3d(path[s]))).inserted;
+    most_unwritten = std::max(most_unwritten, teach.voxel_stats().cells_unwritten);
+  }
+  EXPECT_GT(teach.voxel_stats().write_failures, 0);
+  EXPECT_GT(most_unwritten, 5);
+  storage->fail = true;
+  try {
+    teach.flush();
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("database is locked"), std::string::npos) << e.what();
+  }
+  storage->fail = false;
+  teach.flush();
+  EXPECT_EQ(teach.voxel_stats().cells_unwritten, 0);
+  EXPECT_EQ(storage->points(), total);  // the whole map is stored, each point once
+  EXPECT_EQ(teach.global_map().size(), total);
 }
 
 TEST(VoxelManager, TeachRefusesReadOnlyStorage) {

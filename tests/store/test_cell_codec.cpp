@@ -123,6 +123,16 @@ TEST(CellCodec, RefusesWhatItCannotStore) {
     EXPECT_NE(std::string(e.what()).find("'bad'"), std::string::npos) << e.what();
   }
   EXPECT_THROW(encode_cell(fixtures::make_cell(1, {}, 1, 10), {10, true}), Error);
+  // More descriptor values per point than a cell may carry (a map cell has 9; the decoder bounds sizes by it).
+  PointCloud wide(4);
+  wide.points().setZero();
+  wide.add_descriptor("wide", 65);
+  try {
+    encode_cell(wide);
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("65 descriptor values per point"), std::string::npos) << e.what();
+  }
 }
 
 TEST(CellCodec, HeaderDamageIsNamed) {
@@ -140,7 +150,9 @@ TEST(CellCodec, HeaderDamageIsNamed) {
       {"version 7", [](auto& b) { b[4] = 7; }},
       {"flags", [](auto& b) { b[6] = 0x80; }},
       {"reserved", [](auto& b) { b[33] = 1; }},
-      {"impossible", [](auto& b) { put_u64(b, 16, std::uint64_t{1} << 31); }},
+      // A payload size far beyond what 2 000 points can hold (a flipped high byte): refused before allocating.
+      {"implausible for 2000 points", [](auto& b) { put_u64(b, 16, std::uint64_t{1} << 31); }},
+      {"implausible for 2000 points", [](auto& b) { b[19] = 0x01; }},
       {"does not fit", [](auto& b) { b[11] = 0x7f; }},   // point count × 12 > payload
       {"checksum mismatch", [](auto& b) { b[37] ^= 1; }},
       {"checksum mismatch", [](auto& b) { b[6] ^= 1; }},  // shuffle flag off: a different cloud, caught by the CRC

@@ -67,4 +67,20 @@ TEST(PipelineConfig, WrongKeysAndInconsistenciesAreErrorsNamingThem) {
   EXPECT_NE(error_of("teach: {localization: {min_overlap: 2}}\n").find("min_overlap"), std::string::npos);
   EXPECT_NE(error_of("mapping: {sensor_range: 50}\n").find("sensor_range"), std::string::npos);
   EXPECT_NE(error_of("path_following: {v_min: 2.0}\n").find("v_min"), std::string::npos);
+  // The map database's section is read and checked with the rest (it used to be accepted unread).
+  EXPECT_NE(error_of("store: {compression_levle: 3}\n").find("compression_levle"), std::string::npos);
+  EXPECT_NE(error_of("store: {compression_level: 42}\n").find("compression_level"), std::string::npos);
+  EXPECT_NE(error_of("store: {synchronous: sometimes}\n").find("synchronous"), std::string::npos);
+}
+
+TEST(PipelineConfig, StoreSectionReachesTheDatabase) {
+  const auto shipped = teach_repeat::load_pipeline_config((test::source_dir() / "config" / "wiln.yaml").string());
+  EXPECT_EQ(shipped.store.compression_level, 1);
+  EXPECT_TRUE(shipped.store.synchronous_full);
+  EXPECT_DOUBLE_EQ(shipped.store.busy_timeout, 10.0);
+  const std::string yaml = "store: {compression_level: 6, synchronous: normal, busy_timeout: 2.5}\n";
+  const auto c = teach_repeat::read_pipeline_config(config::Document::from_string(yaml), yaml);
+  EXPECT_EQ(c.store.compression_level, 6);
+  EXPECT_FALSE(c.store.synchronous_full);
+  EXPECT_DOUBLE_EQ(c.store.busy_timeout, 2.5);
 }

@@ -9,8 +9,10 @@ namespace wiln::mapping {
 
 CellWindow::CellWindow(double cell_size, double sensor_range, int buffer_cells, int rewindow_cells)
     : cell_size_(cell_size), range_(sensor_range), buffer_(buffer_cells), rewindow_(rewindow_cells) {
-  if (!(cell_size > 0) || !(sensor_range >= 0) || buffer_cells < 0 || rewindow_cells < 1)
-    throw Error("CellWindow: need cell_size > 0, sensor_range ≥ 0, buffer_cells ≥ 0, rewindow_cells ≥ 1");
+  if (!(cell_size > 0) || !(sensor_range >= 0) || buffer_cells < 0 || rewindow_cells < 1 ||
+      buffer_cells < rewindow_cells - 1)
+    throw Error("CellWindow: need cell_size > 0, sensor_range ≥ 0, rewindow_cells ≥ 1 and buffer_cells ≥ "
+                "rewindow_cells − 1");
 }
 
 int CellWindow::inf_index(double x, double v, double r) { return static_cast<int>(std::ceil((x - r) / v - 1.0)); }

@@ -4,10 +4,11 @@
 
 namespace wiln::mapping {
 
-DatabaseCellStorage::DatabaseCellStorage(const std::filesystem::path& file, const std::string& map, bool writable)
+DatabaseCellStorage::DatabaseCellStorage(const std::filesystem::path& file, const std::string& map, bool writable,
+                                         const store::StoreOptions& options)
     : file_(file), map_(map), writable_(writable) {
   db_ = std::make_unique<store::MapDatabase>(
-      file, writable ? store::MapDatabase::Access::ReadWrite : store::MapDatabase::Access::ReadOnly);
+      file, writable ? store::MapDatabase::Access::ReadWrite : store::MapDatabase::Access::ReadOnly, options);
   (void)db_->info(map);  // throws, listing the maps there are, when `map` is not one of them
 }
 

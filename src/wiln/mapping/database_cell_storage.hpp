@@ -14,7 +14,9 @@ namespace wiln::mapping {
 class DatabaseCellStorage : public CellStorage {
  public:
   // The map must exist (store::MapDatabase::create_map). Throws wiln::Error naming the file and the map.
-  DatabaseCellStorage(const std::filesystem::path& file, const std::string& map, bool writable);
+  // `options`: the `store:` section (compression, synchronous, busy timeout).
+  DatabaseCellStorage(const std::filesystem::path& file, const std::string& map, bool writable,
+                      const store::StoreOptions& options = {});
   bool writable() const override { return writable_; }
   std::vector<CellKey> keys() override;
   std::optional<PointCloud> read(const CellKey& key) override;

@@ -29,6 +29,8 @@ VoxelManager::Stats VoxelManager::stats() const {
   Stats s = stats_;
   std::lock_guard lock(mutex_);
   s.cells_written = cells_written_;
+  s.write_failures = write_failures_;
+  s.cells_unwritten = static_cast<std::int64_t>(unwritten_.size());
   return s;
 }
 
@@ -103,6 +105,23 @@ void VoxelManager::worker() {
     }
     try {
       run(job);
+    } catch (const std::exception& e) {
+      std::lock_guard lock(mutex_);
+      if (job.kind == Job::Kind::Write) {
+        // Nothing is lost: the detached cells wait in memory for the next write (flush's serialized cells are
+        // still in the map, and not marked clean).
+        ++write_failures_;
+        last_write_error_ = e.what();
+        for (auto& c : job.cells) unwritten_[c->key] = std::move(c);
+      } else if (!error_) {
+        error_ = std::current_exception();
+      }
+      if (job.kind == Job::Kind::ReadAll) {
+        try {
+          job.result.set_exception(std::current_exception());
+        } catch (...) {
+        }
+      }
     } catch (...) {
       std::lock_guard lock(mutex_);
       if (!error_) error_ = std::current_exception();
@@ -129,6 +148,16 @@ void VoxelManager::run(Job& job) {
       const float prior = static_cast<float>(config_.dynamic_filter.prior);
       const float unknown_r = static_cast<float>(config_.surface_normals.max_distance);
       for (const CellKey& key : job.keys) {
+        {
+          // A cell whose write failed is newer than what the storage holds: it comes back as it is.
+          std::lock_guard lock(mutex_);
+          if (auto it = unwritten_.find(key); it != unwritten_.end()) {
+            returned_.insert(key);
+            loaded_.push_back(std::move(it->second));
+            unwritten_.erase(it);
+            continue;
+          }
+        }
         std::optional<PointCloud> cloud = storage_->read(key);
         std::unique_ptr<Cell> cell;
         if (cloud) {
@@ -157,6 +186,8 @@ void VoxelManager::run(Job& job) {
       if (!batch.empty()) storage_->write(batch);
       std::lock_guard lock(mutex_);
       cells_written_ += static_cast<std::int64_t>(batch.size());
+      for (std::size_t i = 0; i < job.clouds.size() && i < job.cloud_versions.size(); ++i)
+        checkpointed_[job.clouds[i].first] = job.cloud_versions[i];
       break;
     }
     case K::Drop:
@@ -210,21 +241,36 @@ void VoxelManager::run(Job& job) {
 
 int VoxelManager::attach_loaded(LocalMap& map) {
   std::vector<std::unique_ptr<Cell>> ready;
+  std::set<CellKey> returned;
   {
     std::lock_guard lock(mutex_);
     ready.swap(loaded_);
+    returned.swap(returned_);
+    // A version stored for an earlier load of these cells (a checkpoint finishing after their unload) says
+    // nothing about this load: versions restart at each load.
+    for (const auto& c : ready) checkpointed_.erase(c->key);
   }
   int attached = 0;
   const CellRange r = window_.range();
   for (auto& c : ready) {
     const CellKey key = c->key;
+    const bool was_unwritten = returned.count(key) > 0;
     reading_.erase(key);
-    if (!window_.initialized() || !r.contains(key)) continue;  // left the window before it arrived
+    if (!window_.initialized() || !r.contains(key)) {  // left the window before it arrived
+      if (was_unwritten) {
+        std::lock_guard lock(mutex_);
+        unwritten_[key] = std::move(c);  // still to be written
+      }
+      continue;
+    }
     if (map.has_cell(key))
       throw Error("voxel manager: internal error: stored cell read while points were added to it in RAM");
     stats_.cells_loaded += 1;
     stats_.points_loaded += c->points();
-    clean_version_[key] = c->version;
+    if (was_unwritten)
+      clean_version_.erase(key);  // not stored yet: written at its next unload or flush
+    else
+      clean_version_[key] = c->version;
     map.attach(std::move(c));
     ++attached;
   }
@@ -250,16 +296,18 @@ void VoxelManager::queue_reads(const CellRange& r, const LocalMap& map) {
   enqueue(std::move(job));
 }
 
+void VoxelManager::merge_stored_versions(const LocalMap& map) {
+  std::lock_guard lock(mutex_);
+  for (const auto& [k, v] : checkpointed_) {
+    const auto it = clean_version_.find(k);
+    if (it != clean_version_.end() || map.has_cell(k)) clean_version_[k] = std::max(clean_version_[k], v);
+  }
+  checkpointed_.clear();
+}
+
 bool VoxelManager::move_to(const Eigen::Vector3d& sensor, LocalMap& map) {
   rethrow_if_failed();
-  {
-    std::lock_guard lock(mutex_);
-    for (const auto& [k, v] : checkpointed_) {
-      const auto it = clean_version_.find(k);
-      if (it != clean_version_.end() || map.has_cell(k)) clean_version_[k] = std::max(clean_version_[k], v);
-    }
-    checkpointed_.clear();
-  }
+  merge_stored_versions(map);
   attach_loaded(map);
   const bool changed = window_.update(sensor);
   if (!changed) return false;
@@ -288,6 +336,20 @@ bool VoxelManager::move_to(const Eigen::Vector3d& sensor, LocalMap& map) {
     } else {
       drop.pending_points += n;
       drop.cells.push_back(std::move(c));
+    }
+  }
+  {
+    // Cells an earlier write failed to store, now outside the window: try again (those inside come back
+    // through the reads queued below).
+    std::lock_guard lock(mutex_);
+    for (auto it = unwritten_.begin(); it != unwritten_.end();) {
+      if (r.contains(it->first)) {
+        ++it;
+        continue;
+      }
+      write.pending_points += it->second->points();
+      write.cells.push_back(std::move(it->second));
+      it = unwritten_.erase(it);
     }
   }
   if (!write.cells.empty()) enqueue(std::move(write));
@@ -357,21 +419,40 @@ void VoxelManager::flush(const LocalMap& map) {
   if (mode_ != MapMode::Teach) throw Error("voxel manager: flush() writes cells; the map was opened read-only (repeat)");
   Job write;
   write.kind = Job::Kind::Write;
+  std::vector<const Cell*> changed;
   map.for_each_cell([&](const Cell& c) {
     const auto it = clean_version_.find(c.key);
     if (it != clean_version_.end() && it->second == c.version) return;
-    write.clouds.emplace_back(c.key, LocalMap::to_cloud(c));
-    if (write.clouds.back().second.empty())
-      stored_.erase(c.key);
-    else
-      stored_.insert(c.key);
-    clean_version_[c.key] = c.version;
+    changed.push_back(&c);
   });
-  std::sort(write.clouds.begin(), write.clouds.end(),
-            [](const auto& a, const auto& b) { return a.first < b.first; });
-  if (!write.clouds.empty()) enqueue(std::move(write));
+  std::sort(changed.begin(), changed.end(), [](const Cell* a, const Cell* b) { return a->key < b->key; });
+  for (const Cell* c : changed) {
+    write.clouds.emplace_back(c->key, LocalMap::to_cloud(*c));
+    write.cloud_versions.push_back(c->version);  // clean once stored (merge_stored_versions), not before
+    if (write.clouds.back().second.empty())
+      stored_.erase(c->key);
+    else
+      stored_.insert(c->key);
+  }
+  std::int64_t failures_before = 0;
+  {
+    std::lock_guard lock(mutex_);
+    failures_before = write_failures_;
+    for (auto& [k, c] : unwritten_) {
+      write.pending_points += c->points();
+      write.cells.push_back(std::move(c));
+    }
+    unwritten_.clear();
+  }
+  if (!write.clouds.empty() || !write.cells.empty()) enqueue(std::move(write));
   wait_idle();
+  merge_stored_versions(map);
   rethrow_if_failed();
+  std::lock_guard lock(mutex_);
+  if (write_failures_ > failures_before)
+    throw Error("voxel manager (" + storage_->describe() + "): writing the map's cells failed: " + last_write_error_ +
+                " (" + std::to_string(unwritten_.size()) +
+                " unloaded cells are kept in memory and the loaded ones stay unsaved; a later flush writes them)");
 }
 
 void VoxelManager::checkpoint(const LocalMap& map, std::shared_mutex& mutex) {

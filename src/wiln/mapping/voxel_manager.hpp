@@ -12,8 +12,11 @@
 // Teach (MapMode::Teach): cells leaving the window are written, then dropped; flush() writes every loaded cell
 // that changed. Repeat (MapMode::Repeat): the storage is only read; leaving cells are dropped.
 //
-// Threading: every method is called from one thread (the mapper's). Errors of the worker (a failed write, a
-// damaged cell) are rethrown as wiln::Error by the next call.
+// Threading: every method is called from one thread (the mapper's). Errors of the worker reading a cell (a
+// damaged cell, an unreadable storage) are rethrown as wiln::Error by the next call. A failed *write* (the
+// database locked by another writer beyond its busy timeout, a full disk) loses nothing: the cells stay in
+// memory (Stats::cells_unwritten), are written again at the next re-windowing and by flush(), come back into
+// the map if the window returns to them, and flush() throws while any remain.
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
@@ -26,6 +29,7 @@
 #include <mutex>
 #include <set>
 #include <shared_mutex>
+#include <string>
 #include <thread>
 #include <variant>
 #include <vector>
@@ -49,6 +53,8 @@ class VoxelManager {
     std::int64_t load_waits = 0;                             // the mapper needed a cell still being read
     double load_wait_ms = 0;                                 // time spent waiting for those
     std::int64_t backpressure_waits = 0;                     // the writer fell behind (RAM bound)
+    std::int64_t write_failures = 0;                         // write jobs that failed (their cells kept)
+    std::int64_t cells_unwritten = 0;                        // cells held in memory after a failed write
   };
 
   // `storage` is used from the worker thread only while the manager lives. Repeat needs no writable storage;
@@ -77,8 +83,9 @@ class VoxelManager {
   // Blocks until every queued job is done (reads are then attached by the next attach_loaded / move_to).
   void wait_idle();
 
-  // Teach: writes every loaded cell that changed since it was loaded or last written, and waits for the
-  // storage. The map stays loaded. Throws wiln::Error if any write failed.
+  // Teach: writes every loaded cell that changed since it was loaded or last written, and every cell an earlier
+  // write failed to store, and waits for the storage. The map stays loaded. Throws wiln::Error if any write
+  // failed (nothing is lost: a later flush writes them again).
   void flush(const LocalMap& map);
   // Teach: queues the same writes without waiting; the worker serializes each cell under a shared lock of
   // `mutex` (the one the caller takes exclusively while modifying `map`), one cell at a time.
@@ -96,7 +103,8 @@ class VoxelManager {
     enum class Kind { Read, Write, Drop, Sync, Checkpoint, ReadAll } kind = Kind::Sync;
     std::vector<CellKey> keys;                               // Read
     std::vector<std::unique_ptr<Cell>> cells;                // Write (serialize + write), Drop
-    std::vector<std::pair<CellKey, PointCloud>> clouds;      // Write (already serialized)
+    std::vector<std::pair<CellKey, PointCloud>> clouds;      // Write (already serialized, still in the map)
+    std::vector<std::uint64_t> cloud_versions;               // Write: the versions `clouds` were taken at
     const LocalMap* map = nullptr;                           // Checkpoint
     std::shared_mutex* mutex = nullptr;                      // Checkpoint
     std::vector<CellKey> checkpoint_keys;                    // Checkpoint
@@ -109,6 +117,8 @@ class VoxelManager {
   void worker();
   void run(Job& job);
   void queue_reads(const CellRange& range, const LocalMap& map);
+  // Cell versions the worker stored (checkpoints, flushes) become the loaded cells' clean versions.
+  void merge_stored_versions(const LocalMap& map);
   // RAII: marks that the caller waits for the worker while holding the map exclusively, so that a checkpoint
   // does not wait for the map's lock (it skips the rest of its cells instead).
   struct CallerWaiting;
@@ -131,7 +141,11 @@ class VoxelManager {
   std::exception_ptr error_;
   std::int64_t pending_points_ = 0;            // points held by queued write / drop jobs
   std::int64_t cells_written_ = 0;
-  std::map<CellKey, std::uint64_t> checkpointed_;  // versions written by checkpoints (worker → caller)
+  std::map<CellKey, std::uint64_t> checkpointed_;  // versions written by checkpoints, flushes (worker → caller)
+  std::map<CellKey, std::unique_ptr<Cell>> unwritten_;  // detached cells whose write failed (retried)
+  std::set<CellKey> returned_;                 // cells in loaded_ that came from unwritten_ (still dirty)
+  std::int64_t write_failures_ = 0;
+  std::string last_write_error_;
   std::atomic<bool> caller_waiting_{false};
   std::thread thread_;
 };

@@ -25,6 +25,10 @@ constexpr std::uint32_t kMaxDescriptors = 4096;
 // checked before allocating so that a corrupt size cannot ask for gigabytes.
 constexpr std::uint64_t kMaxInflateRatio = 1040;
 constexpr std::uint64_t kMaxPayload = std::uint64_t{1} << 32;
+// Descriptor floats per point a cell may carry (a map cell has 9): the encoder refuses more, so that the decoder
+// can bound the payload by the point count and a damaged header cannot make it allocate gigabytes before the
+// checksum can tell.
+constexpr std::uint64_t kMaxFloatsPerPoint = 64;
 
 void put_u16(std::uint8_t* p, std::uint16_t v) {
   p[0] = static_cast<std::uint8_t>(v);
@@ -135,7 +139,7 @@ std::vector<std::uint8_t> encode_cell(const PointCloud& cell, const CellCodecOpt
                 std::to_string(kMaxDescriptors) + " are stored");
   if (options.compression_level < 0 || options.compression_level > 9)
     throw Error("cell compression level " + std::to_string(options.compression_level) + " is outside 0..9");
-  std::uint64_t payload_bytes = 12 * static_cast<std::uint64_t>(n);
+  std::uint64_t payload_bytes = 12 * static_cast<std::uint64_t>(n), floats_per_point = 0;
   for (const auto& d : cell.descriptors()) {
     if (d.name.empty() || d.name.size() > kMaxName)
       throw Error("descriptor name '" + d.name + "' is empty or longer than " + std::to_string(kMaxName) + " bytes");
@@ -145,7 +149,11 @@ std::vector<std::uint8_t> encode_cell(const PointCloud& cell, const CellCodecOpt
     if (d.dim() < 1 || d.dim() > kMaxDim)
       throw Error("descriptor '" + d.name + "' has dimension " + std::to_string(d.dim()));
     payload_bytes += 6 + d.name.size() + 4 * static_cast<std::uint64_t>(d.dim()) * static_cast<std::uint64_t>(n);
+    floats_per_point += static_cast<std::uint64_t>(d.dim());
   }
+  if (floats_per_point > kMaxFloatsPerPoint)
+    throw Error("cell has " + std::to_string(floats_per_point) + " descriptor values per point; at most " +
+                std::to_string(kMaxFloatsPerPoint) + " are stored");
   if (payload_bytes > kMaxPayload) throw Error("cell payload of " + std::to_string(payload_bytes) + " bytes is too large");
 
   std::vector<std::uint8_t>& buffer = payload_buffer(static_cast<std::size_t>(payload_bytes));
@@ -217,6 +225,11 @@ CellBlobHeader read_cell_header(std::span<const std::uint8_t> blob) {
   const std::uint64_t min_payload = 12ull * hd.points + 6ull * hd.descriptors;
   if (hd.payload_bytes < min_payload || hd.payload_bytes > kMaxPayload)
     throw Error("payload size " + std::to_string(hd.payload_bytes) + " does not fit " + std::to_string(hd.points) +
+                " points and " + std::to_string(hd.descriptors) + " descriptors");
+  const std::uint64_t max_payload =
+      4ull * (3 + kMaxFloatsPerPoint) * hd.points + (6 + kMaxName) * static_cast<std::uint64_t>(hd.descriptors);
+  if (hd.payload_bytes > max_payload)
+    throw Error("payload size " + std::to_string(hd.payload_bytes) + " is implausible for " + std::to_string(hd.points) +
                 " points and " + std::to_string(hd.descriptors) + " descriptors");
   if (hd.payload_bytes > hd.compressed_bytes * kMaxInflateRatio + 64)
     throw Error("payload size " + std::to_string(hd.payload_bytes) + " is impossible for " +

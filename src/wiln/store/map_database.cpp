@@ -538,7 +538,7 @@ void MapDatabase::create_map(const std::string& name, const MapMetadata& metadat
     }
     tx.commit();
   }
-  if (removed) detail::exec(db_, "PRAGMA incremental_vacuum", name_, "returning the old map's space");
+  if (removed) return_free_pages();
 }
 
 bool MapDatabase::has_map(const std::string& name) const {
@@ -611,7 +611,16 @@ void MapDatabase::remove_map(const std::string& name) {
     detail::exec(db_, sql.c_str(), name_, "removing map '" + name + "'");
     tx.commit();
   }
-  detail::exec(db_, "PRAGMA incremental_vacuum", name_, "returning the removed map's space");
+  return_free_pages();
+}
+
+void MapDatabase::return_free_pages() {
+  // After the commit: the operation has succeeded, whatever happens here. A vacuum that cannot run now (another
+  // writer, a full disk) leaves the pages free inside the file, reused by the next writes.
+  try {
+    detail::exec(db_, "PRAGMA incremental_vacuum", name_, "returning free pages");
+  } catch (const Error&) {
+  }
 }
 
 void MapDatabase::set_metadata(const std::string& map, const std::string& key, const std::string& value) {
@@ -1021,6 +1030,9 @@ CheckReport MapDatabase::check() const {
         c = decode_cell(x.blob);
       } catch (const Error& e) {
         x.problem = e.what();
+        return;
+      } catch (const std::exception& e) {  // std::bad_alloc from sizes a damaged header still makes plausible
+        x.problem = std::string("cannot be decoded: ") + e.what();
         return;
       }
       if (c.size() != x.points) {

@@ -161,6 +161,7 @@ class MapDatabase {
   };
 
  private:
+  void return_free_pages();  // PRAGMA incremental_vacuum after a removal; failure is harmless and ignored
   void open();
   void identify_and_prepare();
   void initialize_schema();

@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "wiln/core/error.hpp"
+#include "wiln/store/store_config.hpp"
 
 namespace wiln::teach_repeat {
 
@@ -38,6 +39,7 @@ PipelineConfig read_pipeline_config(const config::Document& doc, const std::stri
     teach.finish();
   }
   c.repeat = read_repeat(doc.section("repeat"));
+  c.store = store::read_store_config(doc.section("store"));
   return c;
 }
 

@@ -8,6 +8,7 @@
 #include "wiln/control/reference_path_recorder.hpp"
 #include "wiln/core/config.hpp"
 #include "wiln/mapping/mapping_config.hpp"
+#include "wiln/store/map_database.hpp"
 #include "wiln/teach_repeat/localizer.hpp"
 
 namespace wiln::teach_repeat {
@@ -32,6 +33,7 @@ struct PipelineConfig {
   control::RecorderConfig recorder;
   control::ControllerConfig controller;
   RepeatOptions repeat;
+  store::StoreOptions store;            // the map database's `store:` section
   std::string yaml;                     // the document it was read from (saved with the map)
 };
 

@@ -56,16 +56,17 @@ struct TeachSession::State {
         bool replace)
       : config(c),
         name(n),
-        db(file, store::MapDatabase::Access::ReadWrite),
+        db(file, store::MapDatabase::Access::ReadWrite, c.store),
         localizer(c.localizer),
-        mapper(c.mapping, create(db, file, n, meta, replace), mapping::MapMode::Teach),
+        mapper(c.mapping, create(db, file, n, meta, replace, c.store), mapping::MapMode::Teach),
         recorder(c.recorder) {}
 
   static std::shared_ptr<mapping::CellStorage> create(store::MapDatabase& db, const std::filesystem::path& file,
-                                                      const std::string& n, store::MapMetadata meta, bool replace) {
+                                                      const std::string& n, store::MapMetadata meta, bool replace,
+                                                      const store::StoreOptions& options) {
     meta.extra["complete"] = "false";
     db.create_map(n, meta, replace);
-    return std::make_shared<mapping::DatabaseCellStorage>(file, n, /*writable=*/true);
+    return std::make_shared<mapping::DatabaseCellStorage>(file, n, /*writable=*/true, options);
   }
 
   void save_path(const ReferenceTrajectory& path) {
@@ -79,15 +80,21 @@ TeachSession::TeachSession(const PipelineConfig& config, const std::filesystem::
 
 TeachSession::~TeachSession() {
   if (!s_ || s_->finished) return;
-  // An interrupted teach (exception, early return): keep what was mapped and the path so far.
-  try {
-    s_->mapper.flush();
-    s_->save_path(s_->recorder.committed());
+  // An interrupted teach (exception, early return): keep what was mapped and the path so far. Each step on its
+  // own: a map flush that fails (the database locked by another writer) must not also cost the path.
+  // Destructors must not throw; what was committed before stays committed.
+  auto attempt = [](auto&& step) {
+    try {
+      step();
+    } catch (...) {
+    }
+  };
+  attempt([&] { s_->mapper.flush(); });
+  attempt([&] { s_->save_path(s_->recorder.committed()); });
+  attempt([&] {
     s_->db.set_metadata(s_->name, "complete", "false");
     s_->db.set_metadata(s_->name, "interrupted_after_sweeps", std::to_string(s_->sweeps));
-  } catch (...) {
-    // Destructors must not throw; what was committed before stays committed.
-  }
+  });
 }
 
 void TeachSession::add_imu(const prior::ImuSample& s) { s_->localizer.add_imu(s); }
@@ -166,7 +173,7 @@ namespace {
 class RepeatMap final : public LocalMapSource {
  public:
   RepeatMap(const PipelineConfig& c, const std::filesystem::path& db, const std::string& name)
-      : mapper_(c.mapping, std::make_shared<mapping::DatabaseCellStorage>(db, name, /*writable=*/false),
+      : mapper_(c.mapping, std::make_shared<mapping::DatabaseCellStorage>(db, name, /*writable=*/false, c.store),
                 mapping::MapMode::Repeat) {}
   std::shared_ptr<const registration::Reference> reference_at(const Isometry3& sensor) override {
     mapper_.localize(sensor);
