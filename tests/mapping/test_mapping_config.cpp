@@ -15,6 +15,15 @@ namespace {
 MappingConfig parse(const std::string& yaml) {
   return read_mapping_config(config::Section(config::load_string(yaml)["mapping"], "mapping"));
 }
+// The ConfigError's message, or "" when the document is accepted.
+std::string config_error(const std::string& yaml) {
+  try {
+    parse(yaml);
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
 }  // namespace
 
 TEST(MappingConfig, DefaultsAreTable1) {
@@ -65,12 +74,7 @@ TEST(MappingConfig, PartFileHasEveryKeyWithTheDefaults) {
 }
 
 TEST(MappingConfig, UnknownKeyIsAnErrorNamingIt) {
-  try {
-    parse("mapping: {min_distance_new_pont: 0.2}");
-    FAIL() << "no error";
-  } catch (const ConfigError& e) {
-    EXPECT_NE(std::string(e.what()).find("min_distance_new_pont"), std::string::npos) << e.what();
-  }
+  EXPECT_NE(config_error("mapping: {min_distance_new_pont: 0.2}").find("min_distance_new_pont"), std::string::npos);
   EXPECT_THROW(parse("mapping: {dynamic_filter: {tau: 0.5}}"), ConfigError);
   EXPECT_THROW(parse("mapping: {min_distance_new_point: -1}"), ConfigError);
   EXPECT_THROW(parse("mapping: {dynamic_filter: {tau_d: 1.5}}"), ConfigError);
@@ -79,12 +83,7 @@ TEST(MappingConfig, UnknownKeyIsAnErrorNamingIt) {
   EXPECT_THROW(parse("mapping: {update_condition: {type: every_scan, value: 3}}"), ConfigError);
   EXPECT_THROW(parse("mapping: {reference: {radius: 50}}"), ConfigError);  // below r: the reading reaches 80 m
   // The window's buffer must cover how far a bound may lag (points would land in unloaded stored cells).
-  try {
-    parse("mapping: {buffer_cells: 0}");
-    FAIL() << "no error";
-  } catch (const ConfigError& e) {
-    EXPECT_NE(std::string(e.what()).find("buffer_cells"), std::string::npos) << e.what();
-  }
+  EXPECT_NE(config_error("mapping: {buffer_cells: 0}").find("buffer_cells"), std::string::npos);
   EXPECT_THROW(parse("mapping: {buffer_cells: 2, rewindow_cells: 5}"), ConfigError);
   EXPECT_NO_THROW(parse("mapping: {buffer_cells: 1, rewindow_cells: 2}"));
 }

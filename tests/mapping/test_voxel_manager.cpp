@@ -5,6 +5,7 @@
 
 #include <atomic>
 #include <cmath>
+#include <functional>
 #include <random>
 #include <set>
 
@@ -59,6 +60,21 @@ std::vector<Eigen::Vector3d> long_path(std::mt19937_64& rng, double length, doub
   std::vector<Eigen::Vector3d> p = out;
   for (auto it = out.rbegin(); it != out.rend(); ++it) p.push_back(*it + Eigen::Vector3d(3.0, -2.0, 0.5));
   return p;
+}
+
+// A teach along `path` with 40 random points around each pose (±30 m, flat); `before(s)` runs before step s.
+// Returns the points inserted.
+std::int64_t teach_random_scans(Mapper& teach, const std::vector<Eigen::Vector3d>& path, std::mt19937_64& rng,
+                                const std::function<void(std::size_t)>& before = {}) {
+  std::uniform_real_distribution<float> u(-30, 30);
+  std::int64_t total = 0;
+  for (std::size_t s = 0; s < path.size(); ++s) {
+    if (before) before(s);
+    PointCloud scan(40);
+    for (int k = 0; k < 40; ++k) scan.points().col(k) = Eigen::Vector3f(u(rng), u(rng), u(rng) * 0.2f);
+    total += teach.update(scan, Isometry3(Eigen::Translation3d(path[s]))).inserted;
+  }
+  return total;
 }
 
 MappingConfig vm_config() {
@@ -178,12 +194,7 @@ TEST(VoxelManager, RepeatOnlyReadsAndFollowsTheRule) {
   std::int64_t total = 0;
   {
     Mapper teach(cfg, storage, MapMode::Teach);
-    std::uniform_real_distribution<float> u(-30, 30);
-    for (const auto& p : path) {
-      PointCloud scan(40);
-      for (int k = 0; k < 40; ++k) scan.points().col(k) = Eigen::Vector3f(u(rng), u(rng), u(rng) * 0.2f);
-      total += teach.update(scan, Isometry3(Eigen::Translation3d(p))).inserted;
-    }
+    total = teach_random_scans(teach, path, rng);
     teach.flush();
   }
   ASSERT_EQ(storage->points(), total);
@@ -254,17 +265,12 @@ TEST(VoxelManager, AFailedWriteLosesNothing) {
   const MappingConfig cfg = vm_config();
   auto storage = std::make_shared<FlakyStorage>();
   const auto path = long_path(rng, 1500, 1.5);
-  std::int64_t total = 0;
   Mapper teach(cfg, storage, MapMode::Teach);
-  std::uniform_real_distribution<float> u(-30, 30);
   std::int64_t most_unwritten = 0;
-  for (std::size_t s = 0; s < path.size(); ++s) {
-    storage->fail = s > path.size() / 4 && s < path.size() * 3 / 4;
-    PointCloud scan(40);
-    for (int k = 0; k < 40; ++k) scan.points().col(k) = Eigen::Vector3f(u(rng), u(rng), u(rng) * 0.2f);
-    total += teach.update(scan, Isometry3(Eigen::Translation3d(path[s]))).inserted;
+  const std::int64_t total = teach_random_scans(teach, path, rng, [&](std::size_t s) {
     most_unwritten = std::max(most_unwritten, teach.voxel_stats().cells_unwritten);
-  }
+    storage->fail = s > path.size() / 4 && s < path.size() * 3 / 4;
+  });
   EXPECT_GT(teach.voxel_stats().write_failures, 0);
   EXPECT_GT(most_unwritten, 5);
   storage->fail = true;
