@@ -96,7 +96,9 @@ TEST(Damage, RowsEditedBehindWilnsBack) {
                      "UPDATE cells SET bytes = 17 WHERE i = 1 AND j = -1;"
                      "UPDATE cells SET x_max = x_max + 1 WHERE i = 3 AND j = -1;"
                      "UPDATE cells SET blob = substr(blob, 1, 30) WHERE i = 4 AND j = -1;"
-                     "UPDATE cells SET blob = zeroblob(100) WHERE i = 0 AND j = 2;");
+                     "UPDATE cells SET blob = zeroblob(100) WHERE i = 0 AND j = 2;"
+                     // A key changed consistently in the table and its index: SQLite is content, the loader is not.
+                     "UPDATE cells SET i = 40 WHERE i = 2 AND j = -1;");
   // A pose value changed (the checksum of the trajectory catches it) and a pose deleted.
   fixtures::raw_exec(file,
                      "UPDATE trajectory_poses SET x = x + 0.001 WHERE seq = 50 AND trajectory_id = "
@@ -108,13 +110,14 @@ TEST(Damage, RowsEditedBehindWilnsBack) {
   EXPECT_TRUE(r.sqlite_ok);
   std::map<std::string, std::string> found;  // "map i" → problem
   for (const auto& d : r.damaged_cells) found[d.map + " " + std::to_string(d.key.i)] = d.problem;
-  ASSERT_EQ(found.size(), 5u);
+  ASSERT_EQ(found.size(), 6u);
   for (const auto& [cell, expect] : std::vector<std::pair<std::string, std::string>>{
            {"forest 0", "point count differs"},
            {"forest 1", "blob size differs"},
            {"forest 3", "bounding box"},
            {"forest 4", "truncated blob"},
-           {"road 0", "bad magic"}})
+           {"road 0", "bad magic"},
+           {"forest 40", "outside the cell its key names"}})
     EXPECT_NE(found[cell].find(expect), std::string::npos) << cell << ": " << found[cell];
   ASSERT_EQ(r.damaged_trajectories.size(), 2u);
   EXPECT_NE(r.damaged_trajectories[0].find("forest/path: checksum mismatch"), std::string::npos)

@@ -969,18 +969,20 @@ CheckReport MapDatabase::check() const {
     std::int64_t map_id;
     std::string map;
     CellKey key;
+    double cell_size = 0;  // the map's (0 when the map row is missing)
   };
   std::vector<Row> rows;
   try {
     Statement s(db_,
-                "SELECT c.map_id, m.name, c.i, c.j, c.k FROM cells c LEFT JOIN maps m ON m.id = c.map_id "
+                "SELECT c.map_id, m.name, c.i, c.j, c.k, m.cell_size FROM cells c LEFT JOIN maps m ON m.id = c.map_id "
                 "ORDER BY c.map_id, c.i, c.j, c.k",
                 name_);
     Query q(s, name_, "listing every cell");
     while (q.step())
       rows.push_back({q.i64(0), q.is_null(1) ? std::string() : q.text(1),
                       {static_cast<std::int32_t>(q.i64(2)), static_cast<std::int32_t>(q.i64(3)),
-                       static_cast<std::int32_t>(q.i64(4))}});
+                       static_cast<std::int32_t>(q.i64(4))},
+                      q.is_null(5) ? 0.0 : q.real(5)});
   } catch (const Error& e) {
     fail_sqlite(std::string("cell listing stopped: ") + e.what());
   }
@@ -994,6 +996,8 @@ CheckReport MapDatabase::check() const {
     std::int64_t points = 0, bytes = 0;
     double box[6] = {};
     std::vector<std::uint8_t> blob;
+    CellKey key;
+    double cell_size = 0;
   };
   constexpr std::size_t kBatch = 16;
   for (std::size_t b0 = 0; b0 < rows.size(); b0 += kBatch) {
@@ -1002,6 +1006,8 @@ CheckReport MapDatabase::check() const {
     for (std::size_t n = b0; n < b1; ++n) {
       const Row& row = rows[n];
       Fetched& x = f[n - b0];
+      x.key = row.key;
+      x.cell_size = row.cell_size;
       if (row.map.empty()) {
         x.problem = "belongs to no map (map id " + std::to_string(row.map_id) + " is missing)";
         continue;
@@ -1044,6 +1050,16 @@ CheckReport MapDatabase::check() const {
         for (int a = 0; a < 3; ++a)
           if (static_cast<float>(x.box[a]) != lo(a) || static_cast<float>(x.box[3 + a]) != hi(a))
             x.problem = "bounding box in the row differs from the points";
+        // The points must lie in the cell the key names (what the loader requires). A thousandth of a cell of
+        // slack: the loader's voxel arithmetic in float may put a point on the border on either side.
+        const double v = x.cell_size, slack = 1e-3 * v;
+        const int key[3] = {x.key.i, x.key.j, x.key.k};
+        if (x.problem.empty() && v > 0 && c.size() > 0)
+          for (int a = 0; a < 3; ++a)
+            if (lo(a) < key[a] * v - slack || hi(a) > (key[a] + 1) * v + slack) {
+              x.problem = "points lie outside the cell its key names (cell size " + std::to_string(v) + " m)";
+              break;
+            }
       }
     });
     for (std::size_t n = b0; n < b1; ++n) {
