@@ -138,3 +138,43 @@ TEST(RunSupport, DistanceIgnoresJitterAtRestAndCountsMotion) {
   exact.add({5, 0.002});
   EXPECT_NEAR(exact.total(), 0.003, 1e-12);
 }
+
+// The repeat's truth is compared in the map's local frame at the controller's reference pose: a robot standing
+// exactly where the teach's true path was at pose i is where the teach believed pose i was, whatever drift the
+// map has accumulated by then; an index past the end is the last pose.
+TEST(RunSupport, TruthInTheLocalMapFrameAndOnlyForSweepsWithAPose) {
+  WILN_SEEDED_RNG();
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  ReferenceTrajectory path, truth_path;
+  for (int i = 0; i < 50; ++i) {
+    ReferencePose p;
+    p.t = 0.1 * i;
+    p.pose = from_xyz_rpy(0.5 * i + u(rng), u(rng), 0.1 * u(rng), 0.02 * u(rng), 0.02 * u(rng), u(rng));
+    path.push_back(p);
+    // The true path: the estimate plus a drift that grows along it (0.4 m and 0.1 rad of yaw by the end).
+    ReferencePose q = p;
+    q.pose = from_xyz_rpy(0.008 * i, -0.004 * i, 0.0, 0, 0, 0.002 * i) * p.pose;
+    truth_path.push_back(q);
+  }
+  for (std::size_t i : {std::size_t{0}, std::size_t{17}, std::size_t{49}}) {
+    const Isometry3 m = closed_loop::detail::truth_in_local_map(path, truth_path, i, truth_path[i].pose);
+    EXPECT_LT((m.translation() - path[i].pose.translation()).norm(), 1e-9) << i;
+    EXPECT_LT((m.linear() - path[i].pose.linear()).norm(), 1e-9) << i;
+    // 0.3 m beside the true pose at i is 0.3 m beside pose i in the map, not 0.3 m plus the drift.
+    const Isometry3 beside = truth_path[i].pose * from_xyz_rpy(0, 0.3, 0, 0, 0, 0);
+    const Isometry3 b = closed_loop::detail::truth_in_local_map(path, truth_path, i, beside);
+    EXPECT_NEAR((b.translation() - path[i].pose.translation()).norm(), 0.3, 1e-9) << i;
+  }
+  const Isometry3 past = closed_loop::detail::truth_in_local_map(path, truth_path, 1000, truth_path[49].pose);
+  EXPECT_LT((past.translation() - path[49].pose.translation()).norm(), 1e-9);
+
+  analysis::SweepRecord row;
+  teach_repeat::SweepLocalization loc;
+  loc.map_robot = from_xyz_rpy(1, 2, 0, 0, 0, 0);
+  loc.has_pose = false;  // deskew or the prior failed: map_robot is not an estimate
+  closed_loop::detail::add_localization_error(row, loc, Isometry3::Identity());
+  EXPECT_TRUE(std::isnan(row.localization_error));
+  loc.has_pose = true;
+  closed_loop::detail::add_localization_error(row, loc, from_xyz_rpy(1, 2.25, 0, 0, 0, 0));
+  EXPECT_NEAR(row.localization_error, 0.25, 1e-12);
+}

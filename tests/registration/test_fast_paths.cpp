@@ -292,11 +292,14 @@ TEST(FastPaths, IcpWithFastPathsLandsWhereThePlainChainLands) {
         EXPECT_EQ(rf.iterations, rp.iterations);
         EXPECT_EQ(rf.pairs, rp.pairs);
       } else {
+        // |ef − ep| ≤ d (triangle inequality), so this also bounds how much worse than the plain chain the fast
+        // one can land. Over 120 fresh-seeded trials d was 0.21 mm median, 0.94 mm max; ef − ep ranged over
+        // −0.34…+0.88 mm (a per-trial "ef < ep + 1 mm" failed 2 % of trials: both are ε-answers).
         EXPECT_LT(d.translation, 2e-3);
         EXPECT_LT(d.rotation, 0.02 * M_PI / 180);
       }
-      EXPECT_LT(ef.translation, ep.translation + 1e-3);  // not worse than the plain chain
-      EXPECT_LT(ef.translation, 0.01);
+      // Against the truth: 1 cm noise on 15 000 points; both chains landed within 1.5 mm in all 240 trials.
+      EXPECT_LT(ef.translation, 4e-3);
       EXPECT_GT(rf.kd_reused, 0);
     }
   }

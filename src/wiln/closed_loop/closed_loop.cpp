@@ -23,10 +23,11 @@
 namespace wiln::closed_loop {
 
 using detail::finish_run;
-using detail::pose_distance;
+using detail::add_localization_error;
 using detail::add_controller_errors;
 using detail::project_truth;
 using detail::sweep_row;
+using detail::truth_in_local_map;
 
 namespace {
 
@@ -127,9 +128,8 @@ RunOutcome run_teach(const sim::World& base, const sim::SimConfig& sim_config,
       if (!teach.started()) continue;
       auto rec = teach.process_sweep(std::move(sweep));
       const double t = rec.localization.t;
-      const Isometry3 true_map_robot = world_map.inverse() * truth.at(t);
       analysis::SweepRecord row = sweep_row(rec, t, distance);
-      if (rec.localization.has_pose) row.localization_error = pose_distance(rec.localization.map_robot, true_map_robot);
+      add_localization_error(row, rec.localization, world_map.inverse() * truth.at(t));
       series.add(row);
     }
     for (const auto& e : out.events)
@@ -258,14 +258,11 @@ RunOutcome run_repeat(const sim::World& base, const sim::SimConfig& sim_config,
       auto rec = repeat.process_sweep(std::move(sweep));
       const double t = rec.localization.t;
       const auto& ctl = repeat.last_control();
-      const std::size_t i = std::min(ctl.diagnostics.index, truth_path.size() - 1);
-      // The map's local frame at reference pose i (see the header): where the teach believed that place was.
-      const Isometry3 map_world = path.trajectory()[i].pose * truth_path[i].pose.inverse();
-      const Isometry3 truth_in_map = map_world * truth.at(t);
       analysis::SweepRecord row = sweep_row(rec, t, distance);
       add_controller_errors(row, repeat);
       row.cross_track_true = true_proj->cross_track;
-      if (rec.localization.has_pose) row.localization_error = pose_distance(rec.localization.map_robot, truth_in_map);
+      add_localization_error(row, rec.localization,
+                             truth_in_local_map(path.trajectory(), truth_path, ctl.diagnostics.index, truth.at(t)));
       series.add(row);
     }
     for (const auto& e : out.events)

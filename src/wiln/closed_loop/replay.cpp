@@ -14,8 +14,6 @@
 
 namespace wiln::closed_loop {
 
-using detail::pose_distance;
-
 namespace {
 
 // The instant a sweep's last point was taken: the prior must reach it before the sweep can be deskewed.
@@ -122,8 +120,8 @@ struct Replay::State {
     if (!truth.empty()) {
       const auto world_robot = truth.covered(t);
       if (!world_robot) ++counts.sweeps_without_truth;
-      else if (rec.localization.has_pose)
-        row.localization_error = pose_distance(rec.localization.map_robot, world_map.inverse() * *world_robot);
+      else
+        detail::add_localization_error(row, rec.localization, world_map.inverse() * *world_robot);
     }
     series.add(row);
   }
@@ -141,11 +139,9 @@ struct Replay::State {
         const auto tp = control::planar(*world_robot);
         true_proj = detail::project_truth(*true_path, tp, true_proj, ctl.diagnostics);
         row.cross_track_true = true_proj->cross_track;
-        // The map's local frame at reference pose i (closed_loop.hpp): where the teach believed that place was.
-        const std::size_t i = std::min(ctl.diagnostics.index, truth_path.size() - 1);
-        const Isometry3 map_world = repeat->path().trajectory()[i].pose * truth_path[i].pose.inverse();
-        if (rec.localization.has_pose)
-          row.localization_error = pose_distance(rec.localization.map_robot, map_world * *world_robot);
+        detail::add_localization_error(
+            row, rec.localization,
+            detail::truth_in_local_map(repeat->path().trajectory(), truth_path, ctl.diagnostics.index, *world_robot));
       } else {
         ++counts.sweeps_without_truth;
       }

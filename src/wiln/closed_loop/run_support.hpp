@@ -1,6 +1,7 @@
 #pragma once
 // What the simulator's closed loop and the replays of recordings share: one sweep's row of the run series,
 // the run folder, and the ground-truth conventions of closed_loop.hpp. Internal to closed_loop.
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <optional>
@@ -44,6 +45,21 @@ class DistanceCounter {
 
 inline double pose_distance(const Isometry3& a, const Isometry3& b) {
   return (a.translation() - b.translation()).norm();
+}
+
+// The localization error of a sweep against the true pose in the map frame, into the row; none when the sweep
+// has no pose (deskew or the prior failed: map_robot is then not an estimate).
+inline void add_localization_error(analysis::SweepRecord& row, const teach_repeat::SweepLocalization& loc,
+                                   const Isometry3& true_map_robot) {
+  if (loc.has_pose) row.localization_error = pose_distance(loc.map_robot, true_map_robot);
+}
+
+// A repeat's true pose in the map's local frame at the reference pose the controller is on (closed_loop.hpp):
+// where the teach believed that place was. `truth_path[i]` and `path[i]` are the same instant of the teach.
+inline Isometry3 truth_in_local_map(const ReferenceTrajectory& path, const ReferenceTrajectory& truth_path,
+                                    std::size_t index, const Isometry3& world_robot) {
+  const std::size_t i = std::min(index, truth_path.size() - 1);
+  return path[i].pose * truth_path[i].pose.inverse() * world_robot;
 }
 
 // The true pose projected on the taught true path, tracked from its previous projection and kept on the
