@@ -98,6 +98,8 @@ Forest& forest() {
 
 MappingConfig forest_config() {
   MappingConfig c;  // Table 1 defaults, background reference snapshots
+  // WILN_BENCH_RHO: another ρ (the one-core profile's 0.2 m, for instance)
+  if (const char* rho = std::getenv("WILN_BENCH_RHO")) c.min_distance_new_point = std::atof(rho);
   return c;
 }
 

@@ -15,7 +15,7 @@ registration:                      # §3.2, Fig. 3: the ICP chain
     # - voxel_grid: {size: 0.25}   # not in Table 1; one point per voxel (m)
   reference:
     surface_normals:
-      knn: 15                      # n_n (Table 1, "surface normal points filter")
+      knn: 15                      # n_n (Table 1, "surface normal points filter"); = mapping.surface_normals (checked)
       min_planarity_ratio: 1.0e-4  # below: degenerate neighbourhood (line/point), flagged, never NaN
     use_existing_normals: true     # keep normals that come with the reference (a map)
     sensor_origin: [0.0, 0.0, 0.0] # normals point toward it (reference frame) when points carry no view direction

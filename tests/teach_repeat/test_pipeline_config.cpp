@@ -67,6 +67,10 @@ TEST(PipelineConfig, WrongKeysAndInconsistenciesAreErrorsNamingThem) {
   EXPECT_NE(error_of("teach: {localization: {min_overlap: 2}}\n").find("min_overlap"), std::string::npos);
   EXPECT_NE(error_of("mapping: {sensor_range: 50}\n").find("sensor_range"), std::string::npos);
   EXPECT_NE(error_of("path_following: {v_min: 2.0}\n").find("v_min"), std::string::npos);
+  // n_n twice in the file (the map's normals, a reference's normals): one Table 1 parameter, checked equal.
+  EXPECT_NE(error_of("mapping: {surface_normals: {knn: 10}}\n").find("mapping.surface_normals"), std::string::npos);
+  EXPECT_NE(error_of("registration: {reference: {surface_normals: {knn: 10}}}\n").find("n_n"), std::string::npos);
+  EXPECT_EQ(error_of("registration: {reference: {surface_normals: {knn: 10}}}\nmapping: {surface_normals: {knn: 10}}\n"), "no error");
   // The map database's section is read and checked with the rest (it used to be accepted unread).
   EXPECT_NE(error_of("store: {compression_levle: 3}\n").find("compression_levle"), std::string::npos);
   EXPECT_NE(error_of("store: {compression_level: 42}\n").find("compression_level"), std::string::npos);
