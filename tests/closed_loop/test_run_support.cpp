@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <optional>
 #include <random>
@@ -113,6 +114,30 @@ TEST(RunSupport, AResumeAlongTheReturnLegStaysOnIt) {
   EXPECT_EQ(out.diagnostics.segment, 1u);
   EXPECT_NEAR(out.diagnostics.s, s_stop, 0.1);
   EXPECT_NEAR(out.diagnostics.cross_track, 0.05, 1e-9);
+}
+
+TEST(RunSupport, TruthTrackedFromWhereTheOperatorPutTheRobot) {
+  // The operator puts the robot on the true taught pose j of the return leg at x = 1.5, where the outbound leg
+  // passes too: tracked from j, the truth stays on the return leg; projected globally it took the outbound one.
+  const control::ReferencePath path(round_trip());
+  const std::size_t j = 381 + 370;  // return leg: x = 20 − 0.05·370 = 1.5
+  ASSERT_NEAR(path.poses()[j].x, 1.5, 1e-9);
+  const control::Pose2D robot{1.5, 0.0, std::numbers::pi};
+  const auto anchor = closed_loop::detail::anchor_at(path, std::numeric_limits<std::size_t>::max(), j);
+  EXPECT_EQ(anchor.segment, 1u);
+  EXPECT_DOUBLE_EQ(anchor.s, path.poses()[j].s);
+  control::ControlDiagnostics controller;  // from before the intervention: the return leg, near j
+  controller.segment = 1;
+  controller.index = j - 2;
+  const auto p = closed_loop::detail::project_truth(path, robot, anchor, controller);
+  EXPECT_EQ(p.segment, 1u);
+  EXPECT_NEAR(p.s, path.poses()[j].s, 1e-6);
+  EXPECT_LT(p.cross_track, 1e-9);
+  EXPECT_EQ(closed_loop::detail::project_truth(path, robot, std::nullopt, controller).segment, 0u);  // global
+  // A pose given with its segment stays there; the first pose of each segment is found as well.
+  EXPECT_EQ(closed_loop::detail::anchor_at(path, 0, 10).segment, 0u);
+  EXPECT_EQ(closed_loop::detail::anchor_at(path, 99, 380).segment, 0u);
+  EXPECT_EQ(closed_loop::detail::anchor_at(path, 99, 381).segment, 1u);
 }
 
 TEST(RunSupport, DistanceIgnoresJitterAtRestAndCountsMotion) {

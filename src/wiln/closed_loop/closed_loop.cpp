@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <optional>
 #include <sstream>
 
@@ -281,7 +282,7 @@ RunOutcome run_repeat(const sim::World& base, const sim::SimConfig& sim_config,
         const auto q = place(j);
         simulator.teleport(q.x, q.y, q.yaw);
         odometer.jump_to(Eigen::Vector2d(q.x, q.y));  // the operator carried it: not distance driven
-        true_proj.reset();
+        true_proj = detail::anchor_at(true_path, std::numeric_limits<std::size_t>::max(), j);
         pending_reposition = j;
         pose_given = false;
         resume_at = simulator.time() + o.operator_delay;

@@ -7,6 +7,20 @@
 
 namespace wiln::closed_loop::detail {
 
+control::Projection anchor_at(const control::ReferencePath& path, std::size_t segment, std::size_t pose) {
+  const auto& segments = path.segments();
+  if (segment >= segments.size()) {  // find the segment that holds the pose
+    segment = 0;
+    while (segment + 1 < segments.size() && pose >= segments[segment].end) ++segment;
+  }
+  const control::PathSegment& g = segments[segment];
+  control::Projection anchor;
+  anchor.segment = segment;
+  anchor.index = std::clamp(pose, g.begin, g.end - 1);
+  anchor.s = path.poses()[anchor.index].s;
+  return anchor;
+}
+
 control::Projection project_truth(const control::ReferencePath& true_path, const control::Pose2D& robot,
                                   const std::optional<control::Projection>& previous,
                                   const control::ControlDiagnostics& controller) {
@@ -17,12 +31,8 @@ control::Projection project_truth(const control::ReferencePath& true_path, const
     return true_path.project_local(robot, *previous, kForward, kBackward);
   // The controller moved to another segment: search the true path around the pose it projects on (the true
   // path holds the truth at the reference path's poses, so indices correspond).
-  const control::PathSegment& g = segments[controller.segment];
-  control::Projection anchor;
-  anchor.segment = controller.segment;
-  anchor.index = std::clamp(controller.index, g.begin, g.end - 1);
-  anchor.s = true_path.poses()[anchor.index].s;
-  return true_path.project_local(robot, anchor, kForward, kBackward);
+  return true_path.project_local(robot, anchor_at(true_path, controller.segment, controller.index), kForward,
+                                 kBackward);
 }
 
 void add_controller_errors(analysis::SweepRecord& row, const teach_repeat::RepeatSession& repeat) {
