@@ -100,13 +100,20 @@ TEST(RunSupport, TruthIsKnownOnlyWhereTheStreamCoversIt) {
 
 TEST(RunSupport, AResumeAlongTheReturnLegStaysOnIt) {
   // The reposition case of a round trip: the robot is put back on the return leg (0.05 m off the centreline,
-  // facing the way back). A global projection takes the earliest pass near it, the outbound leg; a resume at
-  // the arc length where it stopped keeps it on the return leg.
+  // facing the way back). A global projection takes the return leg because the robot faces along it (the
+  // heading gate); facing across the trail (both legs 90° off: no pass preferred) it takes the earliest pass,
+  // the outbound leg. A resume at the arc length where it stopped keeps it on the return leg either way.
   const control::ReferencePath path(round_trip());
   const control::Pose2D robot{10.0, 0.05, std::numbers::pi};
   control::OrthogonalExponentialController global(path);
   global.reset();
-  EXPECT_EQ(global.update(robot).diagnostics.segment, 0u);
+  EXPECT_EQ(global.update(robot).diagnostics.segment, 1u);
+  control::OrthogonalExponentialController across(path);
+  across.reset();
+  EXPECT_EQ(across.update({10.0, 0.05, std::numbers::pi / 2}).diagnostics.segment, 0u);
+  control::OrthogonalExponentialController resumed_across(path);
+  resumed_across.reset(path.segments()[1].s_begin + 10.0);
+  EXPECT_EQ(resumed_across.update({10.0, 0.05, std::numbers::pi / 2}).diagnostics.segment, 1u);
   control::OrthogonalExponentialController resumed(path);
   const double s_stop = path.segments()[1].s_begin + 10.0;  // x = 10 on the return leg
   resumed.reset(s_stop);
@@ -118,11 +125,12 @@ TEST(RunSupport, AResumeAlongTheReturnLegStaysOnIt) {
 
 TEST(RunSupport, TruthTrackedFromWhereTheOperatorPutTheRobot) {
   // The operator puts the robot on the true taught pose j of the return leg at x = 1.5, where the outbound leg
-  // passes too: tracked from j, the truth stays on the return leg; projected globally it took the outbound one.
+  // passes too: tracked from j, the truth stays on the return leg; projected globally with a heading that
+  // prefers neither leg (the true yaw across the trail, 90° off both) it takes the outbound one.
   const control::ReferencePath path(round_trip());
   const std::size_t j = 381 + 370;  // return leg: x = 20 − 0.05·370 = 1.5
   ASSERT_NEAR(path.poses()[j].x, 1.5, 1e-9);
-  const control::Pose2D robot{1.5, 0.0, std::numbers::pi};
+  const control::Pose2D robot{1.5, 0.0, std::numbers::pi / 2};
   const auto anchor = closed_loop::detail::anchor_at(path, std::numeric_limits<std::size_t>::max(), j);
   EXPECT_EQ(anchor.segment, 1u);
   EXPECT_DOUBLE_EQ(anchor.s, path.poses()[j].s);

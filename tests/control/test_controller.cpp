@@ -269,6 +269,33 @@ TEST(Controller, TurnsInPlaceAtTheTurnaroundOfARoundTrip) {
   EXPECT_LT(distance_to_end(path, tr.poses.back()), 0.15 + 1e-9);
 }
 
+// An in-place turn onto a segment that curves round at once (0.3 m straight, then a U-turn of radius 3 m and 3 m straight):
+// while the robot turns on the spot its heading passes those of the curve ahead, and a heading-gated
+// projection took the curve (up to 1 m in, measured). The controller turns the gate off while turning in
+// place: the projection stays at the segment's start until the robot faces along it, then the robot drives
+// the segment to the goal.
+TEST(Controller, TurnInPlaceOntoACurveKeepsTheProjectionAtTheStart) {
+  ReferenceTrajectory t = make_trajectory(line(0, 0, 0, 5.0));
+  append(t, make_trajectory(concat(concat(line(5, 0, kPi, 0.3), arc(4.7, 0, kPi, 3.0, false, kPi * 3.0)),
+                                   line(4.7, 6.0, 0.0, 3.0)),
+                            1, 1, 5.0));
+  const ReferencePath path(t);
+  OrthogonalExponentialController ctl(path);
+  Unicycle car{{0.0, 0.0, 0.0}};
+  const Trace tr = run(ctl, car, kDt, 100);
+  EXPECT_EQ(tr.final_status, ControlStatus::GoalReached);
+  const double s1 = path.segments()[1].s_begin;
+  int turning = 0;
+  for (const auto& o : tr.outputs) {
+    if (o.status != ControlStatus::TurningInPlace) continue;
+    ++turning;
+    EXPECT_LT(o.diagnostics.s - s1, 0.2) << "turning in place, projected " << o.diagnostics.s - s1 << " m in";
+    EXPECT_LT(o.diagnostics.cross_track, 0.1);
+  }
+  EXPECT_GT(turning, static_cast<int>((kPi - 0.5) / 1.0 / kDt));
+  EXPECT_LT(distance_to_end(path, tr.poses.back()), 0.15 + 1e-9);
+}
+
 TEST(Controller, ClosedLoopLapFinishesAtTheEndNotTheStart) {
   const double R = 8.0;
   const ReferencePath path(make_trajectory(arc(0, 0, 0, R, true, 2 * kPi * R)));

@@ -275,19 +275,37 @@ TEST(ReferencePath, ProjectionNeverJumpsToTheReturnLegOfAnOutAndBack) {
                                             << " m, legs " << w << " m apart)";
         continue;
       }
-      // From the turn on, a robot nearer the other leg than its own (noise of 0.3 m against legs 0.2–1 m apart)
-      // may take the projection to the mirrored place across the turn (arc length 2·apex − s), which the window
-      // then follows (the projection uses positions only). Never anywhere else.
-      const double mirror = 2 * apex - r.s;
-      const bool own = std::abs(q.s - r.s) < 1.0, mirrored = std::abs(q.s - mirror) < 1.5;
-      ASSERT_TRUE(own || mirrored) << "true s " << r.s << " projected " << q.s << " (apex " << apex << ")";
+      // Around the turn the window holds both legs, and a robot nearer the other leg than its own (noise of
+      // 0.3 m against legs 0.2–1 m apart) is nearer the mirrored place across the turn (arc length 2·apex − s).
+      // The heading gate leaves the other leg out wherever its direction of travel is more than 90° from the
+      // robot's, so only within the U-turn (and a metre either side, where the noise reaches across it) can the
+      // projection be off the robot's place, by less than 2 m. Without the gate it was taken to the mirror and
+      // then followed the other leg (backwards, θ_e ≈ π: the follower would turn the robot round) on
+      // ≈ 1–5 % of the steps after the turn.
+      const bool own = std::abs(q.s - r.s) < 1.0;
+      const bool in_turn = std::abs(r.s - apex) < kPi * w / 4 + 1.0;
+      ASSERT_TRUE(own || (in_turn && std::abs(q.s - r.s) < 2.0))
+          << "true s " << r.s << " projected " << q.s << " (apex " << apex << ", legs " << w << " m apart)";
       if (r.s > apex + forward + 1.0) {
         ++after_turn;
         captured += !own;
       }
     }
   }
-  // The capture is rare: the robot must be nearer the other leg within the few metres around the turn.
-  EXPECT_LT(captured, after_turn / 20) << captured << " of " << after_turn << " steps after the turn on the other leg";
+  EXPECT_EQ(captured, 0) << captured << " of " << after_turn << " steps after the turn on the other leg";
+  EXPECT_GT(after_turn, 1000);
   EXPECT_GT(nearer_other_leg, 1000);  // the situation the window is for did occur
+}
+
+// The heading gate prefers an edge the robot faces along only when it lies within a metre of the nearest: a
+// robot facing back at the start of a segment that curves round within the window keeps its projection at the
+// start (an unbounded gate pulled it onto the curve's far side, 1.3 m away, where the window then held it).
+TEST(ReferencePath, HeadingGateNeverPullsTheProjectionFarFromTheRobot) {
+  // 0.3 m straight, then a left turn of radius 0.8 m through 180°: headings 0 … π within 2.8 m of the start.
+  const ReferencePath p(make_trajectory(concat(line(0, 0, 0, 0.3), arc(0.3, 0, 0, 0.8, true, kPi * 0.8))));
+  const Projection start = p.project_global({0, 0, 0}, 0.5);
+  ASSERT_LT(start.s, 1e-9);
+  const Projection q = p.project_local({0.02, 0.01, kPi}, start, 3.0, 1.0);
+  EXPECT_LT(q.s, 0.05);
+  EXPECT_LT(q.cross_track, 0.02);
 }

@@ -182,3 +182,39 @@ TEST(Odometry, LinearAccelerationCompensationKeepsPitchLevel) {
   EXPECT_LT(with.steady, 0.2 * kDeg);
   EXPECT_LT(with.mean, without.mean / 3);
 }
+
+// The wheel stream may start a little after the IMU's (the simulator's and a real robot's do): no warning for
+// that, but one when it is still missing after the wheel timeout; the prior holds its position meanwhile.
+TEST(Odometry, LateWheelStartWarnsOnlyPastTheTimeout) {
+  for (const double first_wheel : {0.05, 0.4, 2.0}) {
+    SCOPED_TRACE("first wheel sample at " + std::to_string(first_wheel) + " s");
+    std::vector<std::string> messages;
+    Warnings w([&](const std::string& m) { messages.push_back(m); });
+    PriorIntegrator integ({}, &w);
+    bool wheels_started = false;
+    for (int k = 0; k <= 300; ++k) {  // 3 s at 100 Hz, at rest
+      const double t = 0.01 * k;
+      if (!wheels_started && t >= first_wheel) {
+        integ.add_wheels({t, 0.0, 0.0});
+        wheels_started = true;
+      } else if (wheels_started && k % 10 == 0) {
+        integ.add_wheels({t, 0.0, 0.0});
+      }
+      integ.add_imu({t, Eigen::Vector3d::Zero(), Eigen::Vector3d(0, 0, 9.80665)});
+    }
+    const bool late = first_wheel > IntegratorOptions{}.wheel_timeout;
+    EXPECT_EQ(w.count("wheel_missing") > 0, late);
+    EXPECT_EQ(messages.size(), late ? 1u : 0u) << (messages.empty() ? "" : messages[0]);
+    if (late) {
+      EXPECT_NE(messages[0].find("no wheel odometry"), std::string::npos) << messages[0];
+    }
+    // Poses integrated without a wheel sample are counted either way (the first 0.2 s are the attitude's
+    // initialisation window, integrated when it is full).
+    if (first_wheel > 0.2) {
+      EXPECT_GT(integ.stale_wheel_steps(), 0);
+    } else {
+      EXPECT_EQ(integ.stale_wheel_steps(), 0);
+    }
+    EXPECT_LT(integ.trajectory().poses().back().isometry().translation().norm(), 1e-9);
+  }
+}

@@ -86,7 +86,8 @@ ControlOutput OrthogonalExponentialController::update(const Pose2D& robot) {
   Projection p;
   bool segment_start = false;
   if (last_) {
-    p = path_.project_local(robot, *last_, c_.window_forward, c_.window_backward);
+    // No heading gate while turning in place: the heading sweeps through every direction on the spot.
+    p = path_.project_local(robot, *last_, c_.window_forward, c_.window_backward, !turning_);
   } else if (start_s_) {
     // Resume: a fake previous projection at the requested arc length.
     Projection prev;

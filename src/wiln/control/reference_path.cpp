@@ -17,6 +17,12 @@ std::string at(std::size_t i) { return "reference path: pose " + std::to_string(
 
 bool finite_pose(const Isometry3& T) { return T.matrix().allFinite(); }
 
+// How much farther than the nearest edge an edge the robot faces along may lie and still be preferred (m):
+// the two legs of an out-and-back a metre apart plus localization noise. Beyond it the nearest edge is kept
+// whatever its heading — e.g. while the robot turns in place at a segment start (an agreeing edge metres ahead
+// must not pull the projection away from it); τ_w (1 m) stops the robot long before that matters.
+constexpr double kHeadingGateReach = 1.0;
+
 // Closest point of edge a→b to r: fraction u ∈ [0, 1] (0 for a zero-length edge: duplicate poses).
 double edge_fraction(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& r) {
   const Eigen::Vector2d d = b - a;
@@ -134,7 +140,7 @@ double ReferencePath::heading_at(std::size_t index, double u) const {
 ReferencePath ReferencePath::reversed() const { return ReferencePath(wiln::reversed(trajectory_), options_); }
 
 Projection ReferencePath::project_edges(const Pose2D& robot, std::size_t segment, std::size_t first,
-                                        std::size_t last, double prefer_s) const {
+                                        std::size_t last, double prefer_s, bool gate_heading) const {
   const PathSegment& g = segments_[segment];
   const Eigen::Vector2d r(robot.x, robot.y);
   auto pos = [&](std::size_t i) { return Eigen::Vector2d(poses_[i].x, poses_[i].y); };
@@ -143,12 +149,24 @@ Projection ReferencePath::project_edges(const Pose2D& robot, std::size_t segment
   first = std::clamp(first, g.begin, last_edge);
   last = std::clamp(last, first, last_edge);
 
-  double best_d = std::numeric_limits<double>::infinity();
+  // Heading gate (gate_heading): edges whose direction of travel differs from the robot's by more than 90° are
+  // another pass of the path (the other leg of an out-and-back, across a U-turn), not the robot's own, and are
+  // left out when an edge that agrees lies within kHeadingGateReach of the nearest. The controller compares the
+  // same two angles (θ_e).
+  const double travel = robot.yaw + (g.direction < 0 ? std::numbers::pi : 0.0);
+  auto agrees = [&](std::size_t i, double u) {
+    return std::abs(wrap_angle(heading_at(i, u) - travel)) <= std::numbers::pi / 2;
+  };
+  double best_d = std::numeric_limits<double>::infinity(), best_agreeing = best_d;
   for (std::size_t i = first; i <= last; ++i) {
     const std::size_t j = g.size() >= 2 ? i + 1 : i;
     const double u = edge_fraction(pos(i), pos(j), r);
-    best_d = std::min(best_d, (r - (pos(i) + u * (pos(j) - pos(i)))).norm());
+    const double d = (r - (pos(i) + u * (pos(j) - pos(i)))).norm();
+    best_d = std::min(best_d, d);
+    if (gate_heading && agrees(i, u)) best_agreeing = std::min(best_agreeing, d);
   }
+  const bool gated = gate_heading && best_agreeing <= best_d + kHeadingGateReach;
+  if (gated) best_d = best_agreeing;
   Projection p;
   p.segment = segment;
   double best_key = std::numeric_limits<double>::infinity();
@@ -169,6 +187,7 @@ Projection ReferencePath::project_edges(const Pose2D& robot, std::size_t segment
     const Eigen::Vector2d q = a + u * (b - a);
     const double d = (r - q).norm();
     if (d > best_d + tie) continue;
+    if (gated && !agrees(i, u)) continue;
     const double s = poses_[i].s + u * (poses_[j].s - poses_[i].s);
     // Ties (duplicate poses, a point equidistant from two edges): the one nearest the previous projection.
     const double key = std::abs(s - prefer_s);
@@ -196,6 +215,7 @@ Projection ReferencePath::project_global(const Pose2D& robot, double slack) cons
   struct Candidate {
     std::size_t segment, edge;
     double d;
+    bool agrees;  // direction of travel within 90° of the robot's (the heading gate of project_edges)
   };
   std::vector<Candidate> minima;
   std::vector<double> d;
@@ -208,24 +228,36 @@ Projection ReferencePath::project_global(const Pose2D& robot, double slack) cons
       const Eigen::Vector2d a(poses_[i].x, poses_[i].y), b(poses_[j].x, poses_[j].y);
       d[e] = (r - (a + edge_fraction(a, b, r) * (b - a))).norm();
     }
-    for (std::size_t e = 0; e < edges; ++e)
-      if ((e == 0 || d[e] <= d[e - 1]) && (e + 1 == edges || d[e] <= d[e + 1])) minima.push_back({k, g.begin + e, d[e]});
+    const double travel = robot.yaw + (g.direction < 0 ? std::numbers::pi : 0.0);
+    for (std::size_t e = 0; e < edges; ++e) {
+      if (!((e == 0 || d[e] <= d[e - 1]) && (e + 1 == edges || d[e] <= d[e + 1]))) continue;
+      const std::size_t i = g.begin + e, j = g.size() >= 2 ? i + 1 : i;
+      const double u = edge_fraction({poses_[i].x, poses_[i].y}, {poses_[j].x, poses_[j].y}, r);
+      minima.push_back({k, i, d[e], std::abs(wrap_angle(heading_at(i, u) - travel)) <= std::numbers::pi / 2});
+    }
   }
-  double best = std::numeric_limits<double>::infinity();
-  for (const Candidate& c : minima) best = std::min(best, c.d);
+  // Passes the robot faces along first (a round trip's start and goal coincide; so do its legs), when one lies
+  // within kHeadingGateReach of the nearest pass.
+  double best = std::numeric_limits<double>::infinity(), best_agreeing = best;
+  for (const Candidate& c : minima) {
+    best = std::min(best, c.d);
+    if (c.agrees) best_agreeing = std::min(best_agreeing, c.d);
+  }
+  const bool gated = best_agreeing <= best + kHeadingGateReach;
+  if (gated) best = best_agreeing;
   for (const Candidate& c : minima)
-    if (c.d <= best + slack) return project_edges(robot, c.segment, c.edge, c.edge, 0.0);
+    if ((c.agrees || !gated) && c.d <= best + slack) return project_edges(robot, c.segment, c.edge, c.edge, 0.0);
   return project_edges(robot, 0, segments_[0].begin, segments_[0].end, 0.0);  // unreachable
 }
 
 Projection ReferencePath::project_local(const Pose2D& robot, const Projection& previous, double forward,
-                                        double backward) const {
+                                        double backward, bool gate_heading) const {
   const PathSegment& g = segments_[std::min(previous.segment, segments_.size() - 1)];
   const std::size_t seg = std::min(previous.segment, segments_.size() - 1);
   std::size_t first = std::clamp(previous.index, g.begin, g.end - 1), last = first;
   while (first > g.begin && poses_[first].s > previous.s - backward) --first;
   while (last + 2 < g.end && poses_[last + 1].s < previous.s + forward) ++last;
-  return project_edges(robot, seg, first, last, previous.s);
+  return project_edges(robot, seg, first, last, previous.s, gate_heading);
 }
 
 Projection ReferencePath::project_segment_start(const Pose2D& robot, std::size_t segment, double forward) const {

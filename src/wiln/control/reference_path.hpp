@@ -89,14 +89,20 @@ class ReferencePath {
   ReferencePath reversed() const;
 
   // Initialization (no previous projection). Every pass of the path near the robot is a local minimum of the
-  // distance along the path; among the passes within `slack` metres of the closest one, the earliest (smallest
-  // arc length), so that a closed loop or a round trip starting where it ends is joined at its start, not at
-  // its goal.
+  // distance along the path; among the passes along which the robot faces (direction of travel within 90°; all
+  // passes when none does within 1 m of the nearest) and within `slack` metres of the closest of them, the earliest (smallest arc
+  // length), so that a closed loop or a round trip starting where it ends is joined at its start, not at its
+  // goal, and a robot on a round trip's return leg is joined there.
   Projection project_global(const Pose2D& robot, double slack) const;
   // Tracking: the closest edge of the previous projection's segment whose arc length overlaps
-  // [previous.s − backward, previous.s + forward]. The bounded window keeps the projection on the current leg of
-  // an out-and-back path and stops it jumping past a loop's start; it moves at most `forward` per call.
-  Projection project_local(const Pose2D& robot, const Projection& previous, double forward, double backward) const;
+  // [previous.s − backward, previous.s + forward] and whose direction of travel is within 90° of the robot's
+  // (when such an edge lies within 1 m of the nearest one). The bounded window keeps the projection on the current leg of an
+  // out-and-back path and stops it jumping past a loop's start; it moves at most `forward` per call. The
+  // heading gate keeps it off the other leg where the window holds both (around a U-turn).
+  // `gate_heading` false: positions only (the controller's choice while the robot turns in place, when its
+  // heading says nothing about which pass it is on).
+  Projection project_local(const Pose2D& robot, const Projection& previous, double forward, double backward,
+                           bool gate_heading = true) const;
   // Into segment `segment`, over its edges with arc length ≤ its start + forward (joining the next segment).
   Projection project_segment_start(const Pose2D& robot, std::size_t segment, double forward) const;
 
@@ -110,7 +116,7 @@ class ReferencePath {
 
  private:
   Projection project_edges(const Pose2D& robot, std::size_t segment, std::size_t first, std::size_t last,
-                           double prefer_s) const;
+                           double prefer_s, bool gate_heading = false) const;
   void compute_curvature();
 
   ReferenceTrajectory trajectory_;

@@ -48,7 +48,17 @@ Eigen::Quaterniond PriorIntegrator::robot_attitude() const {
 Eigen::Vector3d PriorIntegrator::body_velocity_at(double t) {
   if (!velocity_) {
     stale_steps_++;
-    warnings_->warn("wheel_missing", "no wheel odometry yet: the prior holds its position until the first wheel sample");
+    // The streams start unevenly (an IMU sample or two before the first wheel sample is normal): only a wheel
+    // stream still missing wheel_timeout after the first IMU pose is worth a warning.
+    if (!first_query_) first_query_ = t;
+    if (t - *first_query_ > opt_.wheel_timeout) {
+      char buf[200];
+      std::snprintf(buf, sizeof buf,
+                    "no wheel odometry %.2f s after the first IMU sample: the prior holds its position until the "
+                    "first wheel sample",
+                    t - *first_query_);
+      warnings_->warn("wheel_missing", buf);
+    }
     return Eigen::Vector3d::Zero();
   }
   if (t - velocity_->t > opt_.wheel_timeout) {

@@ -73,6 +73,7 @@ class PriorIntegrator {
   Eigen::Vector3d position_ = Eigen::Vector3d::Zero();
   bool stationary_start_ = false;
   std::int64_t stale_steps_ = 0;
+  std::optional<double> first_query_;  // time of the first pose integrated (before any wheel sample)
 };
 
 }  // namespace wiln::prior
