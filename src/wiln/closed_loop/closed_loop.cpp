@@ -106,7 +106,7 @@ RunOutcome run_teach(const sim::World& base, const sim::SimConfig& sim_config,
   const double limit = o.duration > 0 ? o.duration + kSettle : 3.0 * path.length() / sim_config.op.min_speed + 60;
   detail::DistanceCounter odometer(0.0);  // the true path: no jitter to filter out
   odometer.add(Eigen::Vector2d(simulator.vehicle().x, simulator.vehicle().y));
-  double distance = 0, next_progress = 0;
+  double next_progress = 0;
 
   while (simulator.time() < limit && !op.done()) {
     sim::Command cmd;
@@ -124,12 +124,11 @@ RunOutcome run_teach(const sim::World& base, const sim::SimConfig& sim_config,
     }
     const Eigen::Vector2d p(simulator.vehicle().x, simulator.vehicle().y);
     odometer.add(p);
-    distance = odometer.total();
     for (auto& sweep : out.sweeps) {
       if (!teach.started()) continue;
       auto rec = teach.process_sweep(std::move(sweep));
       const double t = rec.localization.t;
-      analysis::SweepRecord row = sweep_row(rec, t, distance);
+      analysis::SweepRecord row = sweep_row(rec, t, odometer.total());
       add_localization_error(row, rec.localization, world_map.inverse() * truth.at(t));
       series.add(row);
     }
@@ -217,7 +216,7 @@ RunOutcome run_repeat(const sim::World& base, const sim::SimConfig& sim_config,
   const double limit = kSettle + 3.0 * path.length() / pipeline.controller.v_min + 120;
   detail::DistanceCounter odometer(0.0);  // the true path: no jitter to filter out
   odometer.add(Eigen::Vector2d(simulator.vehicle().x, simulator.vehicle().y));
-  double distance = 0, next_progress = 0, resume_at = -1;
+  double next_progress = 0, resume_at = -1;
   bool pose_given = false;
   std::optional<control::Projection> true_proj;
   std::size_t pending_reposition = SIZE_MAX;
@@ -252,14 +251,13 @@ RunOutcome run_repeat(const sim::World& base, const sim::SimConfig& sim_config,
     }
     const Eigen::Vector2d p(simulator.vehicle().x, simulator.vehicle().y);
     odometer.add(p);
-    distance = odometer.total();
 
     for (auto& sweep : out.sweeps) {
       if (!pose_given) continue;
       auto rec = repeat.process_sweep(std::move(sweep));
       const double t = rec.localization.t;
       const auto& ctl = repeat.last_control();
-      analysis::SweepRecord row = sweep_row(rec, t, distance);
+      analysis::SweepRecord row = sweep_row(rec, t, odometer.total());
       add_controller_errors(row, repeat);
       row.cross_track_true = true_proj->cross_track;
       add_localization_error(row, rec.localization,
@@ -273,7 +271,7 @@ RunOutcome run_repeat(const sim::World& base, const sim::SimConfig& sim_config,
       if (e.kind == "refused" || e.kind == "intervention") {
         // The operator walks up, puts the robot back on the path where it stopped (the true taught pose
         // nearest to it) and gives its pose again, as the report's operators did.
-        series.add_intervention(e.kind == "refused" ? "initialization refused: " + e.cause : e.cause, distance);
+        series.add_intervention(e.kind == "refused" ? "initialization refused: " + e.cause : e.cause, odometer.total());
         if (static_cast<int>(series.interventions.size()) >= o.max_interventions) {
           done = true;
           break;

@@ -42,7 +42,6 @@ struct Replay::State {
   std::optional<double> first_imu;
   bool started = false, stopped = false, finished = false;
   detail::DistanceCounter odometer;  // the distance from the estimated poses (there is no truth to count)
-  double distance = 0;
 
   TruthBuffer truth;
   Isometry3 world_map = Isometry3::Identity();  // teach: the world pose of 𝒢 (the robot at the start)
@@ -53,10 +52,7 @@ struct Replay::State {
   double prior_newest() const { return teach ? teach->prior_newest() : repeat->prior_newest(); }
   bool prior_ready() const { return teach ? teach->prior_ready() : repeat->prior_ready(); }
 
-  void step_distance(const Isometry3& map_robot) {
-    odometer.add(map_robot.translation().head<2>());
-    distance = odometer.total();
-  }
+  void step_distance(const Isometry3& map_robot) { odometer.add(map_robot.translation().head<2>()); }
 
   // Processes every waiting sweep the prior (and, when ground truth is streamed, the truth) covers.
   void drain(bool at_end) {
@@ -116,7 +112,7 @@ struct Replay::State {
     auto rec = teach->process_sweep(std::move(sweep));
     const double t = rec.localization.t;
     if (rec.localization.has_pose) step_distance(rec.localization.map_robot);
-    analysis::SweepRecord row = detail::sweep_row(rec, t, distance);
+    analysis::SweepRecord row = detail::sweep_row(rec, t, odometer.total());
     if (!truth.empty()) {
       const auto world_robot = truth.covered(t);
       if (!world_robot) ++counts.sweeps_without_truth;
@@ -132,7 +128,7 @@ struct Replay::State {
     if (rec.localization.has_pose) step_distance(rec.localization.map_robot);
     repeat->command(t);  // the projection and errors at the new pose; the command itself goes nowhere
     const auto& ctl = repeat->last_control();
-    analysis::SweepRecord row = detail::sweep_row(rec, t, distance);
+    analysis::SweepRecord row = detail::sweep_row(rec, t, odometer.total());
     detail::add_controller_errors(row, *repeat);
     if (true_path && !truth.empty()) {
       if (const auto world_robot = truth.covered(t)) {
@@ -150,7 +146,7 @@ struct Replay::State {
     for (const auto& e : repeat->take_events()) {
       if (e.kind == "goal") stopped = true;
       if (e.kind != "refused" && e.kind != "intervention") continue;
-      series.add_intervention(e.kind == "refused" ? "initialization refused: " + e.cause : e.cause, distance);
+      series.add_intervention(e.kind == "refused" ? "initialization refused: " + e.cause : e.cause, odometer.total());
       if (static_cast<int>(series.interventions.size()) >= o.max_interventions) {
         stopped = true;
         break;
