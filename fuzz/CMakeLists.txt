@@ -21,3 +21,27 @@ foreach(fmt ply pcd vtk csv kitti)
   target_link_options(fuzz_${fmt} PRIVATE -fsanitize=fuzzer,address,undefined)
   target_link_libraries(fuzz_${fmt} PRIVATE wiln_io_fuzz wiln_options)
 endforeach()
+
+# The map database's cell blob decoder (store/cell_codec.cpp), with the same instrumentation.
+add_library(wiln_cell_fuzz STATIC ${PROJECT_SOURCE_DIR}/src/wiln/store/cell_codec.cpp
+                                  ${PROJECT_SOURCE_DIR}/src/wiln/core/point_cloud.cpp
+                                  ${PROJECT_SOURCE_DIR}/src/wiln/core/error.cpp)
+target_include_directories(wiln_cell_fuzz PUBLIC ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(wiln_cell_fuzz PUBLIC Eigen3::Eigen ZLIB::ZLIB PRIVATE wiln_options)
+target_compile_options(wiln_cell_fuzz PRIVATE ${WILN_FUZZ_FLAGS})
+add_executable(fuzz_cell fuzz_cell.cpp)
+target_compile_options(fuzz_cell PRIVATE ${WILN_FUZZ_FLAGS})
+target_link_options(fuzz_cell PRIVATE -fsanitize=fuzzer,address,undefined)
+target_link_libraries(fuzz_cell PRIVATE wiln_cell_fuzz wiln_options)
+
+# sensor_msgs/PointCloud2 → PointCloud (ros/bag/src/cloud.cpp: no ROS header in it, so no ROS needed here).
+add_library(wiln_cloud_message_fuzz STATIC ${PROJECT_SOURCE_DIR}/ros/bag/src/cloud.cpp
+                                           ${PROJECT_SOURCE_DIR}/src/wiln/core/point_cloud.cpp
+                                           ${PROJECT_SOURCE_DIR}/src/wiln/core/error.cpp)
+target_include_directories(wiln_cloud_message_fuzz PUBLIC ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/ros/bag/include)
+target_link_libraries(wiln_cloud_message_fuzz PUBLIC Eigen3::Eigen PRIVATE wiln_options)
+target_compile_options(wiln_cloud_message_fuzz PRIVATE ${WILN_FUZZ_FLAGS})
+add_executable(fuzz_cloud_message fuzz_cloud_message.cpp)
+target_compile_options(fuzz_cloud_message PRIVATE ${WILN_FUZZ_FLAGS})
+target_link_options(fuzz_cloud_message PRIVATE -fsanitize=fuzzer,address,undefined)
+target_link_libraries(fuzz_cloud_message PRIVATE wiln_cloud_message_fuzz wiln_options)

@@ -121,3 +121,66 @@ out("csv", "five_cols.csv", "1\t2\t3\t4\t5\n6\t7\t8\t9\tnan\n")
 # ---- KITTI ----
 out("kitti", "records.bin", b"".join(struct.pack("<4f", *p, 0.25 * i) for i, p in enumerate(pts)))
 out("kitti", "one_nan.bin", struct.pack("<4f", float("nan"), 1, 1, 1) + struct.pack("<4f", 1, 2, 3, 0.5))
+
+# ---- map cell blobs (store/cell_codec.hpp; fuzz_cell.cpp) ----
+# fuzz_cell reads each input twice: as a whole blob, and as 4 control bytes (u16 point count, u8 descriptor
+# count, u8 flags) followed by an uncompressed payload that it wraps in a valid header, zlib stream and CRC.
+import zlib  # noqa: E402
+
+
+def cell_payload(points, descriptors):
+    """positions (3×N float32), then per descriptor: u16 name length, name, u16 dim, u8 flags, u8 0, dim×N."""
+    n = len(points)
+    p = b"".join(struct.pack("<3f", *q) for q in points)
+    for name, dim, direction, values in descriptors:
+        assert len(values) == dim * n
+        p += struct.pack("<H", len(name)) + name.encode() + struct.pack("<HBB", dim, 1 if direction else 0, 0)
+        p += b"".join(struct.pack("<f", v) for v in values)
+    return p
+
+
+def cell_blob(n, d, payload, flags=0):
+    z = zlib.compress(payload, 1)
+    head = b"WLNC" + struct.pack("<HHIIQQI", 1, flags, n, d, len(payload), len(z), 0)
+    crc = zlib.crc32(payload, zlib.crc32(head)) & 0xFFFFFFFF
+    return head + struct.pack("<I", crc) + z
+
+
+cell_pts = [(1.0, 2.0, 3.0), (-4.5, 0.25, 9.0), (float("nan"), 0.0, -0.0)]
+cell_desc = [("normals", 3, True, [0, 0, 1, 0, 1, 0, 1, 0, 0]), ("probability_dynamic", 1, False, [0.6, 0.1, 0.9])]
+pl = cell_payload(cell_pts, cell_desc)
+out("cell", "blob_two_descriptors.bin", cell_blob(3, 2, pl))
+out("cell", "blob_no_descriptor.bin", cell_blob(3, 0, cell_payload(cell_pts, [])))
+out("cell", "blob_empty.bin", cell_blob(0, 0, b""))
+out("cell", "payload_two_descriptors.bin", struct.pack("<HBB", 3, 2, 0) + pl)
+out("cell", "payload_one_descriptor.bin",
+    struct.pack("<HBB", 2, 1, 0) + cell_payload(cell_pts[:2], [("knn_radius", 1, False, [0.5, 0.75])]))
+
+# ---- sensor_msgs/PointCloud2 layouts (ros/bag/cloud.hpp; fuzz_cloud_message.cpp) ----
+# u8 flags, u16 height, u16 width, u16 point_step, u32 row_step, u8 field count, f64 stamp, then per field
+# (u8 name index into the harness's kNames, u16 offset, u8 datatype, u8 count), then the data.
+CM_NAMES = {"x": 0, "y": 1, "z": 2, "intensity": 3, "reflectivity": 4, "ring": 5, "t": 8, "time": 9,
+            "timestamp": 10}
+
+
+def cloud_message(flags, width, step, fields, rows, stamp=1700000000.25, height=1):
+    head = struct.pack("<BHHHIBd", flags, height, width, step, width * step, len(fields), stamp)
+    for name, off, dt, count in fields:
+        head += struct.pack("<BHBB", CM_NAMES[name], off, dt, count)
+    return head + b"".join(rows)
+
+
+xyz = [("x", 0, 7, 1), ("y", 4, 7, 1), ("z", 8, 7, 1)]
+ouster = xyz + [("intensity", 12, 7, 1), ("t", 16, 6, 1), ("ring", 20, 4, 1)]
+out("cloud_message", "ouster.bin", cloud_message(0, 3, 24, ouster, [
+    struct.pack("<4fIH2x", 1, 2, 3, 10, 0, 0), struct.pack("<4fIH2x", 0, 0, 0, 0, 50000, 1),
+    struct.pack("<4fIH2x", float("nan"), 1, 1, 5, 99000000, 2)]))
+velodyne = xyz + [("intensity", 12, 7, 1), ("ring", 16, 4, 1), ("time", 18, 7, 1)]
+out("cloud_message", "velodyne.bin", cloud_message(2, 2, 22, velodyne, [
+    struct.pack("<4fHf", 1, 2, 3, 10, 0, -0.05), struct.pack("<4fHf", 4, 5, 6, 0, 31, 0.0)]))
+hesai = xyz + [("reflectivity", 12, 2, 1), ("timestamp", 16, 8, 1)]
+out("cloud_message", "hesai_absolute.bin", cloud_message(4, 2, 24, hesai, [
+    struct.pack("<3fB3xd", 1, 2, 3, 7, 1700000000.25), struct.pack("<3fB3xd", 2, 2, 2, 9, 1700000000.30)]))
+out("cloud_message", "bigendian_double.bin",
+    struct.pack("<BHHHIBd", 1, 1, 2, 24, 48, 3, 5.0) + struct.pack("<BHBB", 0, 0, 8, 1) +
+    struct.pack("<BHBB", 1, 8, 8, 1) + struct.pack("<BHBB", 2, 16, 8, 1) + struct.pack(">6d", 1, 2, 3, 4, 5, 6))

@@ -101,8 +101,8 @@ TEST(RunSupport, TruthIsKnownOnlyWhereTheStreamCoversIt) {
 TEST(RunSupport, AResumeAlongTheReturnLegStaysOnIt) {
   // The reposition case of a round trip: the robot is put back on the return leg (0.05 m off the centreline,
   // facing the way back). A global projection takes the return leg because the robot faces along it (the
-  // heading gate); facing across the trail (both legs 90° off: no pass preferred) it takes the earliest pass,
-  // the outbound leg. A resume at the arc length where it stopped keeps it on the return leg either way.
+  // heading gate); put down askew (yaw 1.2 rad: within 90° of the outbound leg only) it takes the outbound leg.
+  // A resume at the arc length where it stopped keeps it on the return leg either way.
   const control::ReferencePath path(round_trip());
   const control::Pose2D robot{10.0, 0.05, std::numbers::pi};
   control::OrthogonalExponentialController global(path);
@@ -110,10 +110,10 @@ TEST(RunSupport, AResumeAlongTheReturnLegStaysOnIt) {
   EXPECT_EQ(global.update(robot).diagnostics.segment, 1u);
   control::OrthogonalExponentialController across(path);
   across.reset();
-  EXPECT_EQ(across.update({10.0, 0.05, std::numbers::pi / 2}).diagnostics.segment, 0u);
+  EXPECT_EQ(across.update({10.0, 0.05, 1.2}).diagnostics.segment, 0u);
   control::OrthogonalExponentialController resumed_across(path);
   resumed_across.reset(path.segments()[1].s_begin + 10.0);
-  EXPECT_EQ(resumed_across.update({10.0, 0.05, std::numbers::pi / 2}).diagnostics.segment, 1u);
+  EXPECT_EQ(resumed_across.update({10.0, 0.05, 1.2}).diagnostics.segment, 1u);
   control::OrthogonalExponentialController resumed(path);
   const double s_stop = path.segments()[1].s_begin + 10.0;  // x = 10 on the return leg
   resumed.reset(s_stop);
@@ -125,12 +125,12 @@ TEST(RunSupport, AResumeAlongTheReturnLegStaysOnIt) {
 
 TEST(RunSupport, TruthTrackedFromWhereTheOperatorPutTheRobot) {
   // The operator puts the robot on the true taught pose j of the return leg at x = 1.5, where the outbound leg
-  // passes too: tracked from j, the truth stays on the return leg; projected globally with a heading that
-  // prefers neither leg (the true yaw across the trail, 90° off both) it takes the outbound one.
+  // passes too: tracked from j, the truth stays on the return leg; projected globally with the robot put down
+  // askew (yaw 1.2 rad: within 90° of the outbound leg only) it takes the outbound one.
   const control::ReferencePath path(round_trip());
   const std::size_t j = 381 + 370;  // return leg: x = 20 − 0.05·370 = 1.5
   ASSERT_NEAR(path.poses()[j].x, 1.5, 1e-9);
-  const control::Pose2D robot{1.5, 0.0, std::numbers::pi / 2};
+  const control::Pose2D robot{1.5, 0.0, 1.2};
   const auto anchor = closed_loop::detail::anchor_at(path, std::numeric_limits<std::size_t>::max(), j);
   EXPECT_EQ(anchor.segment, 1u);
   EXPECT_DOUBLE_EQ(anchor.s, path.poses()[j].s);
@@ -210,4 +210,32 @@ TEST(RunSupport, TruthInTheLocalMapFrameAndOnlyForSweepsWithAPose) {
   loc.has_pose = true;
   closed_loop::detail::add_localization_error(row, loc, from_xyz_rpy(1, 2.25, 0, 0, 0, 0));
   EXPECT_NEAR(row.localization_error, 0.25, 1e-12);
+}
+
+// While the controller turns the robot in place, the true projection is not heading-gated either: at the start
+// of a segment that curves round, a yaw mid-turn agrees with the curve's edges within a metre and would pull
+// the true projection onto them (a spurious true cross-track of up to 1 m).
+TEST(RunSupport, TrueProjectionUngatedWhileTurningInPlace) {
+  ReferenceTrajectory t;
+  auto add = [&](double x, double y, double yaw) {
+    ReferencePose p;
+    p.t = static_cast<double>(t.size()) * 0.05;
+    p.pose = from_xyz_rpy(x, y, 0, 0, 0, yaw);
+    t.push_back(p);
+  };
+  for (int i = 0; i <= 6; ++i) add(0.05 * i, 0.0, 0.0);  // 0.3 m straight east
+  for (int i = 1; i <= 188; ++i) {                         // then a left turn of radius 3 m through 180°
+    const double a = 0.05 * i / 3.0;
+    add(0.3 + 3.0 * std::sin(a), 3.0 - 3.0 * std::cos(a), a);
+  }
+  const control::ReferencePath path(t);
+  const auto start = closed_loop::detail::anchor_at(path, 0, 0);
+  control::ControlDiagnostics controller;  // on segment 0, at its start
+  // Turning in place, 1.65 rad off the start's heading: within 90° of the curve's edges from 0.54 m in.
+  const control::Pose2D robot{0.0, 0.0, 1.65};
+  const auto ungated = closed_loop::detail::project_truth(path, robot, start, controller, false);
+  EXPECT_LT(ungated.s, 0.05);
+  EXPECT_LT(ungated.cross_track, 1e-9);
+  const auto gated = closed_loop::detail::project_truth(path, robot, start, controller, true);
+  EXPECT_GT(gated.s, 0.5) << "the geometry no longer exercises the gate";
 }

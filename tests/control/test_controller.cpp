@@ -269,6 +269,26 @@ TEST(Controller, TurnsInPlaceAtTheTurnaroundOfARoundTrip) {
   EXPECT_LT(distance_to_end(path, tr.poses.back()), 0.15 + 1e-9);
 }
 
+// A round trip that ends where it starts, the robot put down at the start facing the way the path comes back:
+// the heading alone prefers the goal's pass (ending the repeat at once); a segment's first edge counts as
+// agreeing (the robot turns in place there), so the repeat starts at the start and drives the whole path.
+TEST(Controller, RoundTripStartedFacingBackTurnsInPlaceAndDrivesIt) {
+  ReferenceTrajectory t = make_trajectory(line(0, 0, 0, 10.0));
+  append(t, make_trajectory(line(10, 0.0, kPi, 10.0), 1, 1, 10.0));
+  const ReferencePath path(t);
+  OrthogonalExponentialController ctl(path);
+  Unicycle car{{0.05, 0.0, kPi}};
+  const Trace tr = run(ctl, car, kDt, 100);
+  ASSERT_FALSE(tr.outputs.empty());
+  EXPECT_EQ(tr.outputs.front().status, ControlStatus::TurningInPlace);
+  EXPECT_EQ(tr.outputs.front().diagnostics.segment, 0u);
+  EXPECT_LT(tr.outputs.front().diagnostics.s, 0.1);
+  EXPECT_EQ(tr.final_status, ControlStatus::GoalReached);
+  double x_max = 0;
+  for (const auto& p : tr.poses) x_max = std::max(x_max, p.x);
+  EXPECT_GT(x_max, 9.8);  // it drove out to the turnaround and back
+}
+
 // An in-place turn onto a segment that curves round at once (0.3 m straight, then a U-turn of radius 3 m and 3 m straight):
 // while the robot turns on the spot its heading passes those of the curve ahead, and a heading-gated
 // projection took the curve (up to 1 m in, measured). The controller turns the gate off while turning in

@@ -1,7 +1,9 @@
 # ROS 1 bag adapter tests (label `ros`): only when the adapter was built (ros/CMakeLists.txt found ROS 1).
 if(TARGET wiln_ros_bag)
   file(GLOB WILN_ROS_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-  wiln_add_test(wiln_ros_tests SOURCES ${WILN_ROS_TESTS} DEPS wiln_ros_bag wiln_prior wiln_sim wiln_ros_deps LABELS ros)
+  # fuzz/fuzz_cloud_message.cpp: the PointCloud2 converter's fuzz harness, called by test_cloud_corpus.cpp.
+  wiln_add_test(wiln_ros_tests SOURCES ${WILN_ROS_TESTS} ${PROJECT_SOURCE_DIR}/fuzz/fuzz_cloud_message.cpp
+                DEPS wiln_ros_bag wiln_prior wiln_sim wiln_ros_deps LABELS ros)
   # The tests write raw ROS messages (e.g. a PointCloud2 without z) through the adapter's private header.
   target_include_directories(wiln_ros_tests PRIVATE ${PROJECT_SOURCE_DIR}/ros/bag/src)
   target_link_libraries(wiln_ros_tests PRIVATE wiln_ros_msgs)  # that header includes ros/common's msgs.hpp

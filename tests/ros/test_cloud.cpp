@@ -175,6 +175,29 @@ TEST(Cloud, BigEndianAndDoublePositions) {
   EXPECT_FLOAT_EQ(c.descriptor(descriptor::kIntensity)(0, 0), 300.0f);
 }
 
+// float64 positions are checked as they are stored (float32): beyond float range they are infinite, below it
+// zero (fuzz_cloud_message found the first kept as an infinite point); both are dropped and counted like NaN
+// and (0, 0, 0), or kept with keep_invalid.
+TEST(Cloud, DoublePositionsOutsideFloatRangeAreInvalid) {
+  Builder b({{"x", F64}, {"y", F64}, {"z", F64}}, 3);
+  const double v[3][3] = {{1e300, 1, 1}, {1e-50, -1e-60, 1e-70}, {1.5, 2.5, 3.5}};
+  for (int i = 0; i < 3; ++i) {
+    b.set(i, "x", v[i][0]);
+    b.set(i, "y", v[i][1]);
+    b.set(i, "z", v[i][2]);
+  }
+  CloudStats st;
+  const PointCloud c = convert_cloud(b.get(), {}, "test", &st);
+  ASSERT_EQ(c.size(), 1);
+  EXPECT_FLOAT_EQ(c.point(0).x(), 1.5f);
+  EXPECT_EQ(st.dropped_non_finite, 1);
+  EXPECT_EQ(st.dropped_zero, 1);
+  EXPECT_EQ(c.count_invalid().total(), 0);
+  CloudOptions keep;
+  keep.keep_invalid = true;
+  EXPECT_EQ(convert_cloud(b.get(), keep, "test").size(), 3);
+}
+
 TEST(Cloud, OrganisedCloudWithRowPadding) {
   Builder b({{"x", F32}, {"y", F32}, {"z", F32}}, 2);
   b.msg.height = 2;

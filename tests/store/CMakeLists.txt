@@ -3,7 +3,9 @@ add_executable(wiln_store_writer store_writer.cpp)
 target_link_libraries(wiln_store_writer PRIVATE wiln_store wiln_options)
 
 file(GLOB WILN_STORE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
-wiln_add_test(wiln_store_tests SOURCES ${WILN_STORE_TESTS} DEPS wiln_store SQLite::SQLite3 LABELS store)
+# fuzz/fuzz_cell.cpp: the cell decoder's fuzz harness, called by test_cell_corpus.cpp on the corpus.
+wiln_add_test(wiln_store_tests SOURCES ${WILN_STORE_TESTS} ${PROJECT_SOURCE_DIR}/fuzz/fuzz_cell.cpp
+              DEPS wiln_store SQLite::SQLite3 ZLIB::ZLIB LABELS store)
 add_dependencies(wiln_store_tests wiln_store_writer)
 target_compile_definitions(wiln_store_tests PRIVATE WILN_STORE_WRITER="$<TARGET_FILE:wiln_store_writer>")
 

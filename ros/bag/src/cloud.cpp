@@ -127,20 +127,22 @@ PointCloud convert_cloud(const CloudMessage& m, const CloudOptions& opt, const s
     const std::uint8_t* rp = m.data + static_cast<std::size_t>(row) * m.row_step;
     for (std::uint32_t col = 0; col < m.width; ++col) {
       const std::uint8_t* p = rp + static_cast<std::size_t>(col) * m.point_step;
-      const double x = load_as_double(p + fx->offset, fx->datatype, swap);
-      const double y = load_as_double(p + fy->offset, fy->datatype, swap);
-      const double z = load_as_double(p + fz->offset, fz->datatype, swap);
+      // Checked as stored (float): a float64 position beyond float range becomes inf, one below it 0
+      // (found by fuzz_cloud_message: a finite double of 1e300 was kept as an infinite point).
+      const Eigen::Vector3f q(static_cast<float>(load_as_double(p + fx->offset, fx->datatype, swap)),
+                              static_cast<float>(load_as_double(p + fy->offset, fy->datatype, swap)),
+                              static_cast<float>(load_as_double(p + fz->offset, fz->datatype, swap)));
       if (!opt.keep_invalid) {
-        if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z)) {
+        if (!q.allFinite()) {
           ++st.dropped_non_finite;
           continue;
         }
-        if (x == 0 && y == 0 && z == 0) {
+        if (q.x() == 0 && q.y() == 0 && q.z() == 0) {
           ++st.dropped_zero;
           continue;
         }
       }
-      cloud.point(k) = Eigen::Vector3f(static_cast<float>(x), static_cast<float>(y), static_cast<float>(z));
+      cloud.point(k) = q;
       if (intensity) (*intensity)(0, k) = static_cast<float>(load_as_double(p + fi->offset, fi->datatype, swap));
       if (ring) (*ring)(0, k) = static_cast<float>(load_as_double(p + fr->offset, fr->datatype, swap));
       for (std::size_t e = 0; e < extra.size(); ++e)

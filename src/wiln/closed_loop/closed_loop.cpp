@@ -234,7 +234,9 @@ RunOutcome run_repeat(const sim::World& base, const sim::SimConfig& sim_config,
     feed(repeat, out);
     const Isometry3 true_pose = truth.at(simulator.time());
     const auto tp = control::planar(true_pose);
-    true_proj = project_truth(true_path, tp, true_proj, repeat.last_control().diagnostics);
+    const auto& last = repeat.last_control();
+    true_proj = project_truth(true_path, tp, true_proj, last.diagnostics,
+                              last.status != control::ControlStatus::TurningInPlace);
 
     // The operator gives the pose after the settle time, and again after repositioning.
     if (!pose_given && simulator.time() >= kSettle && repeat.prior_ready() && simulator.time() >= resume_at) {

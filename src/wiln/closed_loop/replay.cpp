@@ -133,7 +133,8 @@ struct Replay::State {
     if (true_path && !truth.empty()) {
       if (const auto world_robot = truth.covered(t)) {
         const auto tp = control::planar(*world_robot);
-        true_proj = detail::project_truth(*true_path, tp, true_proj, ctl.diagnostics);
+        true_proj = detail::project_truth(*true_path, tp, true_proj, ctl.diagnostics,
+                                          ctl.status != control::ControlStatus::TurningInPlace);
         row.cross_track_true = true_proj->cross_track;
         detail::add_localization_error(
             row, rec.localization,

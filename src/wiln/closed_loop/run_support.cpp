@@ -23,16 +23,16 @@ control::Projection anchor_at(const control::ReferencePath& path, std::size_t se
 
 control::Projection project_truth(const control::ReferencePath& true_path, const control::Pose2D& robot,
                                   const std::optional<control::Projection>& previous,
-                                  const control::ControlDiagnostics& controller) {
+                                  const control::ControlDiagnostics& controller, bool gate_heading) {
   constexpr double kForward = 3.0, kBackward = 1.0;  // m of path searched around the previous projection
   if (!previous) return true_path.project_global(robot, 0.5);
   const auto& segments = true_path.segments();
   if (previous->segment == controller.segment || controller.segment >= segments.size())
-    return true_path.project_local(robot, *previous, kForward, kBackward);
+    return true_path.project_local(robot, *previous, kForward, kBackward, gate_heading);
   // The controller moved to another segment: search the true path around the pose it projects on (the true
   // path holds the truth at the reference path's poses, so indices correspond).
   return true_path.project_local(robot, anchor_at(true_path, controller.segment, controller.index), kForward,
-                                 kBackward);
+                                 kBackward, gate_heading);
 }
 
 void add_controller_errors(analysis::SweepRecord& row, const teach_repeat::RepeatSession& repeat) {

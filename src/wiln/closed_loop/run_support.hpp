@@ -70,9 +70,10 @@ control::Projection anchor_at(const control::ReferencePath& path, std::size_t se
 // The true pose projected on the taught true path, tracked from its previous projection and kept on the
 // segment the controller follows: a round trip's two passes overlap, and a projection left on the first pass
 // would measure the second against it (ending a from-the-end repeat of C with a 1 m "error" at the goal).
+// `gate_heading` as the controller's (off while it turns the robot in place).
 control::Projection project_truth(const control::ReferencePath& true_path, const control::Pose2D& robot,
                                   const std::optional<control::Projection>& previous,
-                                  const control::ControlDiagnostics& controller);
+                                  const control::ControlDiagnostics& controller, bool gate_heading = true);
 
 // The controller's cross-track and heading errors into the row, when they describe the robot's pose: while
 // following the path or at the goal (not while initializing, stopped or waiting for the operator, when the

@@ -98,7 +98,9 @@ ControlOutput OrthogonalExponentialController::update(const Pose2D& robot) {
     prev.s = std::clamp(*start_s_, 0.0, path_.length());
     for (std::size_t k = 0; k < segs.size(); ++k)
       if (prev.index >= segs[k].begin && prev.index < segs[k].end) prev.segment = k;
-    p = path_.project_local(robot, prev, c_.window_forward, c_.window_backward);
+    // No heading gate: the arc length is given (the window holds the leg), and a resume may come in the middle
+    // of a turn in place (the repeat resets the controller on every sweep while it waits).
+    p = path_.project_local(robot, prev, c_.window_forward, c_.window_backward, false);
     segment_start = true;
   } else {
     p = path_.project_global(robot, c_.init_slack);

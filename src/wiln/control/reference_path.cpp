@@ -233,7 +233,11 @@ Projection ReferencePath::project_global(const Pose2D& robot, double slack) cons
       if (!((e == 0 || d[e] <= d[e - 1]) && (e + 1 == edges || d[e] <= d[e + 1]))) continue;
       const std::size_t i = g.begin + e, j = g.size() >= 2 ? i + 1 : i;
       const double u = edge_fraction({poses_[i].x, poses_[i].y}, {poses_[j].x, poses_[j].y}, r);
-      minima.push_back({k, i, d[e], std::abs(wrap_angle(heading_at(i, u) - travel)) <= std::numbers::pi / 2});
+      // A segment's first edge agrees whatever the heading: the controller turns the robot in place there. (A
+      // round trip that ends where it starts, with the robot facing back: the start, not the goal, which the
+      // heading alone would pick, ending the repeat before it began.)
+      const bool agrees = e == 0 || std::abs(wrap_angle(heading_at(i, u) - travel)) <= std::numbers::pi / 2;
+      minima.push_back({k, i, d[e], agrees});
     }
   }
   // Passes the robot faces along first (a round trip's start and goal coincide; so do its legs), when one lies

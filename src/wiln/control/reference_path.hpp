@@ -89,8 +89,9 @@ class ReferencePath {
   ReferencePath reversed() const;
 
   // Initialization (no previous projection). Every pass of the path near the robot is a local minimum of the
-  // distance along the path; among the passes along which the robot faces (direction of travel within 90°; all
-  // passes when none does within 1 m of the nearest) and within `slack` metres of the closest of them, the earliest (smallest arc
+  // distance along the path; among the passes along which the robot faces (direction of travel within 90°, or
+  // a segment's first edge, where the robot may turn in place; all passes when none is within 1 m of the
+  // nearest) and within `slack` metres of the closest of them, the earliest (smallest arc
   // length), so that a closed loop or a round trip starting where it ends is joined at its start, not at its
   // goal, and a robot on a round trip's return leg is joined there.
   Projection project_global(const Pose2D& robot, double slack) const;

@@ -30,6 +30,21 @@ constexpr std::uint64_t kMaxPayload = std::uint64_t{1} << 32;
 // checksum can tell.
 constexpr std::uint64_t kMaxFloatsPerPoint = 64;
 
+// The limits of a descriptor record, checked alike by the encoder (which refuses to write beyond them) and the
+// decoder (which refuses to read beyond them), so that every cell that decodes encodes again (found by
+// fuzz_cell: a 0-point cell with a 33 000-dimensional descriptor decoded and could not be stored again).
+void check_descriptor(const std::string& name, int dim) {
+  if (name.empty() || name.size() > kMaxName)
+    throw Error("descriptor name '" + name + "' is empty or longer than " + std::to_string(kMaxName) + " bytes");
+  if (dim < 1 || dim > kMaxDim) throw Error("descriptor '" + name + "' has dimension " + std::to_string(dim));
+}
+
+void check_floats_per_point(std::uint64_t floats) {
+  if (floats > kMaxFloatsPerPoint)
+    throw Error("cell has " + std::to_string(floats) + " descriptor values per point; at most " +
+                std::to_string(kMaxFloatsPerPoint) + " are stored");
+}
+
 void put_u16(std::uint8_t* p, std::uint16_t v) {
   p[0] = static_cast<std::uint8_t>(v);
   p[1] = static_cast<std::uint8_t>(v >> 8);
@@ -141,19 +156,14 @@ std::vector<std::uint8_t> encode_cell(const PointCloud& cell, const CellCodecOpt
     throw Error("cell compression level " + std::to_string(options.compression_level) + " is outside 0..9");
   std::uint64_t payload_bytes = 12 * static_cast<std::uint64_t>(n), floats_per_point = 0;
   for (const auto& d : cell.descriptors()) {
-    if (d.name.empty() || d.name.size() > kMaxName)
-      throw Error("descriptor name '" + d.name + "' is empty or longer than " + std::to_string(kMaxName) + " bytes");
+    check_descriptor(d.name, d.dim());
     if (d.data.cols() != n)
       throw Error("descriptor '" + d.name + "' has " + std::to_string(d.data.cols()) + " columns for " +
                   std::to_string(n) + " points");
-    if (d.dim() < 1 || d.dim() > kMaxDim)
-      throw Error("descriptor '" + d.name + "' has dimension " + std::to_string(d.dim()));
     payload_bytes += 6 + d.name.size() + 4 * static_cast<std::uint64_t>(d.dim()) * static_cast<std::uint64_t>(n);
     floats_per_point += static_cast<std::uint64_t>(d.dim());
   }
-  if (floats_per_point > kMaxFloatsPerPoint)
-    throw Error("cell has " + std::to_string(floats_per_point) + " descriptor values per point; at most " +
-                std::to_string(kMaxFloatsPerPoint) + " are stored");
+  check_floats_per_point(floats_per_point);
   if (payload_bytes > kMaxPayload) throw Error("cell payload of " + std::to_string(payload_bytes) + " bytes is too large");
 
   std::vector<std::uint8_t>& buffer = payload_buffer(static_cast<std::size_t>(payload_bytes));
@@ -271,11 +281,13 @@ PointCloud decode_cell(std::span<const std::uint8_t> blob) {
   get_floats(cloud.points().data(), r, 3, n, shuffle);
   r += 12ull * hd.points;
   std::set<std::string> names;
+  std::uint64_t floats_per_point = 0;
   for (std::uint32_t di = 0; di < hd.descriptors; ++di) {
     need(2, "a descriptor record");
     const std::size_t len = get_u16(r);
     r += 2;
     if (len == 0) throw Error("descriptor " + std::to_string(di) + " has an empty name");
+    if (len > kMaxName) throw Error("descriptor " + std::to_string(di) + " has a name of " + std::to_string(len) + " bytes");
     need(len + 4, "a descriptor record");
     std::string name(reinterpret_cast<const char*>(r), len);
     r += len;
@@ -284,7 +296,8 @@ PointCloud decode_cell(std::span<const std::uint8_t> blob) {
     if (r[3] != 0 || (flags & ~kDescriptorDirection) != 0)
       throw Error("descriptor '" + name + "' has unknown flags");
     r += 4;
-    if (dim < 1) throw Error("descriptor '" + name + "' has dimension 0");
+    check_descriptor(name, dim);
+    check_floats_per_point(floats_per_point += static_cast<std::uint64_t>(dim));
     if (!names.insert(name).second) throw Error("descriptor '" + name + "' appears twice");
     const std::uint64_t bytes = 4ull * static_cast<std::uint64_t>(dim) * hd.points;
     need(bytes, "descriptor data");
