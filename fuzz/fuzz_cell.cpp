@@ -14,19 +14,13 @@
 #include <span>
 #include <vector>
 
+#include "harness.hpp"
 #include "wiln/core/error.hpp"
 #include "wiln/store/cell_codec.hpp"
 
-namespace wiln::fuzz {
-int accepted = 0;  // blobs that decoded (read by tests/store/test_cell_corpus.cpp)
-}
-
 namespace {
 
-[[noreturn]] void bug(const char* what) {
-  std::fprintf(stderr, "invariant broken: %s\n", what);
-  std::abort();
-}
+using wiln::fuzz::bug;
 
 void decode_and_check(std::span<const std::uint8_t> blob) {
   wiln::PointCloud c;

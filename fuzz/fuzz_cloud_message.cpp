@@ -15,18 +15,12 @@
 #include <string>
 
 #include "wiln/bag/cloud.hpp"
+#include "harness.hpp"
 #include "wiln/core/error.hpp"
-
-namespace wiln::fuzz {
-int accepted = 0;  // inputs that converted (read by tests/ros/test_cloud_corpus.cpp)
-}
 
 namespace {
 
-[[noreturn]] void bug(const char* what) {
-  std::fprintf(stderr, "invariant broken: %s\n", what);
-  std::abort();
-}
+using wiln::fuzz::bug;
 
 // The names the converter looks for, and two it does not know.
 constexpr const char* kNames[] = {"x",          "y",         "z",           "intensity", "reflectivity",

@@ -9,6 +9,7 @@
 #include <cstring>
 #include <string_view>
 
+#include "harness.hpp"
 #include "wiln/core/error.hpp"
 #include "wiln/core/io/detail.hpp"
 #include "wiln/core/io/io.hpp"
@@ -29,10 +30,7 @@ constexpr wiln::io::Format kFormat = wiln::io::Format::KittiBin;
 #error "define WILN_FUZZ_FORMAT_<fmt>"
 #endif
 
-[[noreturn]] void bug(const char* what) {
-  std::fprintf(stderr, "invariant broken: %s\n", what);
-  std::abort();
-}
+using wiln::fuzz::bug;
 
 bool same_float(float a, float b) { return (std::isnan(a) && std::isnan(b)) || std::memcmp(&a, &b, 4) == 0; }
 

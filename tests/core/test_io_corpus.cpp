@@ -21,19 +21,14 @@ TEST(IoCorpus, EveryFuzzSeedReadsOrThrowsWilnError) {
                                                      {"kitti", io::Format::KittiBin}};
   int files = 0, read_ok = 0;
   for (const auto& [dir, fmt] : formats) {
-    ASSERT_TRUE(std::filesystem::is_directory(root / dir)) << "missing corpus folder " << dir;
-    int here = 0;
-    for (const auto& e : std::filesystem::directory_iterator(root / dir)) {
-      if (!e.is_regular_file()) continue;
-      SCOPED_TRACE(e.path().string());
-      const std::string bytes = test::slurp(e.path());
-      EXPECT_LE(bytes.size(), 16384u) << "seed corpus files are meant to stay small";
+    const int here = test::for_each_corpus_file(root / dir, [&, fmt = fmt](const auto& file, const auto& raw) {
+      const std::string bytes(raw.begin(), raw.end());
       for (const bool keep : {false, true}) {
         io::ReadOptions o;
         o.keep_invalid = keep;
         io::ReadStats st;
         try {
-          const PointCloud c = io::read_cloud_buffer(bytes, fmt, e.path().filename().string(), o, &st);
+          const PointCloud c = io::read_cloud_buffer(bytes, fmt, file.filename().string(), o, &st);
           EXPECT_EQ(st.points_in_file - st.dropped(), c.size());
           for (const auto& d : c.descriptors()) EXPECT_EQ(d.data.cols(), c.size());
           read_ok += keep;
@@ -42,8 +37,7 @@ TEST(IoCorpus, EveryFuzzSeedReadsOrThrowsWilnError) {
           ADD_FAILURE() << "exception other than wiln::Error: " << x.what();
         }
       }
-      ++here;
-    }
+    });
     EXPECT_GT(here, 0) << "empty corpus folder " << dir;
     files += here;
   }

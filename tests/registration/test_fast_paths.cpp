@@ -300,6 +300,7 @@ TEST(FastPaths, IcpWithFastPathsLandsWhereThePlainChainLands) {
       }
       // Against the truth: 1 cm noise on 15 000 points; both chains landed within 1.5 mm in all 240 trials.
       EXPECT_LT(ef.translation, 4e-3);
+      EXPECT_LT(ep.translation, 4e-3);
       EXPECT_GT(rf.kd_reused, 0);
     }
   }

@@ -5,7 +5,7 @@ if(TARGET wiln_ros_bag)
   wiln_add_test(wiln_ros_tests SOURCES ${WILN_ROS_TESTS} ${PROJECT_SOURCE_DIR}/fuzz/fuzz_cloud_message.cpp
                 DEPS wiln_ros_bag wiln_prior wiln_sim wiln_ros_deps LABELS ros)
   # The tests write raw ROS messages (e.g. a PointCloud2 without z) through the adapter's private header.
-  target_include_directories(wiln_ros_tests PRIVATE ${PROJECT_SOURCE_DIR}/ros/bag/src)
+  target_include_directories(wiln_ros_tests PRIVATE ${PROJECT_SOURCE_DIR}/ros/bag/src ${PROJECT_SOURCE_DIR}/fuzz)
   target_link_libraries(wiln_ros_tests PRIVATE wiln_ros_msgs)  # that header includes ros/common's msgs.hpp
 endif()
 

@@ -4,33 +4,17 @@
 // CI, where the fuzzer itself does not run.
 #include <gtest/gtest.h>
 
-#include <cstdint>
-#include <filesystem>
-#include <fstream>
-#include <iterator>
-#include <vector>
-
+#include "harness.hpp"
 #include "test_support.hpp"
 
-extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size);
-namespace wiln::fuzz {
-extern int accepted;  // converted messages (the harness counts them)
-}
+using namespace wiln;
 
 TEST(CloudCorpus, EveryFuzzInputConvertsOrIsRefusedWithAMessage) {
-  const auto dir = wiln::test::source_dir() / "fuzz" / "corpus" / "cloud_message";
-  ASSERT_TRUE(std::filesystem::is_directory(dir)) << dir;
-  int files = 0;
-  const int accepted0 = wiln::fuzz::accepted;
-  for (const auto& e : std::filesystem::directory_iterator(dir)) {
-    if (!e.is_regular_file()) continue;
-    SCOPED_TRACE(e.path().string());
-    std::ifstream in(e.path(), std::ios::binary);
-    const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    EXPECT_LE(bytes.size(), 16384u) << "corpus files are meant to stay small";
-    EXPECT_EQ(LLVMFuzzerTestOneInput(bytes.data(), bytes.size()), 0);
-    ++files;
-  }
-  EXPECT_GE(files, 4);
-  EXPECT_GE(wiln::fuzz::accepted - accepted0, 4);  // the seeds are valid Ouster, Velodyne, Hesai, big-endian layouts
+  const int accepted0 = fuzz::accepted;
+  const int files =
+      test::for_each_corpus_file(test::source_dir() / "fuzz" / "corpus" / "cloud_message", [](const auto&, const auto& b) {
+        EXPECT_EQ(LLVMFuzzerTestOneInput(b.data(), b.size()), 0);
+      });
+  EXPECT_GE(files, 5);
+  EXPECT_GE(fuzz::accepted - accepted0, 4);  // the seeds are valid Ouster, Velodyne, Hesai, big-endian layouts
 }

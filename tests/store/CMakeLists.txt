@@ -8,6 +8,7 @@ wiln_add_test(wiln_store_tests SOURCES ${WILN_STORE_TESTS} ${PROJECT_SOURCE_DIR}
               DEPS wiln_store SQLite::SQLite3 ZLIB::ZLIB LABELS store)
 add_dependencies(wiln_store_tests wiln_store_writer)
 target_compile_definitions(wiln_store_tests PRIVATE WILN_STORE_WRITER="$<TARGET_FILE:wiln_store_writer>")
+target_include_directories(wiln_store_tests PRIVATE ${PROJECT_SOURCE_DIR}/fuzz)
 
 # `wiln map` end to end (tests/cli/test_cli_map.cpp). Built here, with the store library and the writer
 # helper it needs, unless tests/cli/CMakeLists.txt already compiles it into wiln_cli_tests.

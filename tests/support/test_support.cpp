@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cstdlib>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 
 namespace wiln::test {
@@ -10,6 +11,26 @@ namespace wiln::test {
 std::filesystem::path source_dir() {
   if (const char* s = std::getenv("WILN_SOURCE_DIR")) return s;
   return WILN_SOURCE_DIR_DEFAULT;
+}
+
+int for_each_corpus_file(const std::filesystem::path& dir,
+                         const std::function<void(const std::filesystem::path& file,
+                                                  const std::vector<std::uint8_t>& bytes)>& replay) {
+  if (!std::filesystem::is_directory(dir)) {
+    ADD_FAILURE() << "missing corpus folder " << dir;
+    return 0;
+  }
+  int files = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) {
+    if (!e.is_regular_file()) continue;
+    SCOPED_TRACE(e.path().string());
+    std::ifstream in(e.path(), std::ios::binary);
+    const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    EXPECT_LE(bytes.size(), 16384u) << "corpus files are meant to stay small";
+    replay(e.path(), bytes);
+    ++files;
+  }
+  return files;
 }
 
 std::filesystem::path data_dir() {

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <random>
 #include <string>
 #include <vector>
@@ -26,6 +27,13 @@ struct StampedOdometryPose {
   double t() const { return std::stod(sec) + 1e-9 * std::stod(nanosec); }
 };
 std::vector<StampedOdometryPose> read_odometry_csv(const std::filesystem::path& csv);
+
+// Calls `replay(path, bytes)` on every regular file of `dir` (a fuzz corpus: seeds and fuzzer-found regressions),
+// each under a SCOPED_TRACE of its path, and returns how many there were. Fails the test when `dir` is missing
+// or a file exceeds 16 KiB (corpus files are meant to stay small).
+int for_each_corpus_file(const std::filesystem::path& dir,
+                         const std::function<void(const std::filesystem::path& file,
+                                                  const std::vector<std::uint8_t>& bytes)>& replay);
 
 // A fresh seed each run (or WILN_TEST_SEED); recorded as a test property and printed on failure.
 std::uint64_t fresh_seed();

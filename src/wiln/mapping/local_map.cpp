@@ -340,7 +340,8 @@ std::int64_t LocalMap::commit() {
   modified_.clear();
   points_ -= removed;
   if (freed) {
-    for (auto& [key, cell] : cells_)
+    for (auto& entry : cells_) {
+      auto& cell = entry.second;  // not a structured binding: clang 14 cannot capture one in the lambda
       std::erase_if(cell->occupied, [&](std::uint32_t i) {
         if (cell->blocks[i] && cell->blocks[i]->points.empty()) {
           cell->blocks[i].reset();
@@ -348,6 +349,7 @@ std::int64_t LocalMap::commit() {
         }
         return false;
       });
+    }
   }
   return removed;
 }
