@@ -139,6 +139,11 @@ double ReferencePath::heading_at(std::size_t index, double u) const {
 
 ReferencePath ReferencePath::reversed() const { return ReferencePath(wiln::reversed(trajectory_), options_); }
 
+bool ReferencePath::faces_along(const Pose2D& robot, std::size_t segment, std::size_t index, double u) const {
+  const double travel = robot.yaw + (segments_[segment].direction < 0 ? std::numbers::pi : 0.0);
+  return std::abs(wrap_angle(heading_at(index, u) - travel)) <= std::numbers::pi / 2;
+}
+
 Projection ReferencePath::project_edges(const Pose2D& robot, std::size_t segment, std::size_t first,
                                         std::size_t last, double prefer_s, bool gate_heading) const {
   const PathSegment& g = segments_[segment];
@@ -153,10 +158,7 @@ Projection ReferencePath::project_edges(const Pose2D& robot, std::size_t segment
   // another pass of the path (the other leg of an out-and-back, across a U-turn), not the robot's own, and are
   // left out when an edge that agrees lies within kHeadingGateReach of the nearest. The controller compares the
   // same two angles (θ_e).
-  const double travel = robot.yaw + (g.direction < 0 ? std::numbers::pi : 0.0);
-  auto agrees = [&](std::size_t i, double u) {
-    return std::abs(wrap_angle(heading_at(i, u) - travel)) <= std::numbers::pi / 2;
-  };
+  auto agrees = [&](std::size_t i, double u) { return faces_along(robot, segment, i, u); };
   double best_d = std::numeric_limits<double>::infinity(), best_agreeing = best_d;
   for (std::size_t i = first; i <= last; ++i) {
     const std::size_t j = g.size() >= 2 ? i + 1 : i;
@@ -228,7 +230,6 @@ Projection ReferencePath::project_global(const Pose2D& robot, double slack) cons
       const Eigen::Vector2d a(poses_[i].x, poses_[i].y), b(poses_[j].x, poses_[j].y);
       d[e] = (r - (a + edge_fraction(a, b, r) * (b - a))).norm();
     }
-    const double travel = robot.yaw + (g.direction < 0 ? std::numbers::pi : 0.0);
     for (std::size_t e = 0; e < edges; ++e) {
       if (!((e == 0 || d[e] <= d[e - 1]) && (e + 1 == edges || d[e] <= d[e + 1]))) continue;
       const std::size_t i = g.begin + e, j = g.size() >= 2 ? i + 1 : i;
@@ -236,7 +237,7 @@ Projection ReferencePath::project_global(const Pose2D& robot, double slack) cons
       // A segment's first edge agrees whatever the heading: the controller turns the robot in place there. (A
       // round trip that ends where it starts, with the robot facing back: the start, not the goal, which the
       // heading alone would pick, ending the repeat before it began.)
-      const bool agrees = e == 0 || std::abs(wrap_angle(heading_at(i, u) - travel)) <= std::numbers::pi / 2;
+      const bool agrees = e == 0 || faces_along(robot, k, i, u);
       minima.push_back({k, i, d[e], agrees});
     }
   }

@@ -116,6 +116,9 @@ class ReferencePath {
   double heading_at(std::size_t index, double u) const;
 
  private:
+  // The robot's direction of travel (yaw, + π on a backward segment: as θ_e compares them) within 90° of θ_t
+  // on edge `index` of `segment` at fraction u: the heading gate's test.
+  bool faces_along(const Pose2D& robot, std::size_t segment, std::size_t index, double u) const;
   Projection project_edges(const Pose2D& robot, std::size_t segment, std::size_t first, std::size_t last,
                            double prefer_s, bool gate_heading = false) const;
   void compute_curvature();
