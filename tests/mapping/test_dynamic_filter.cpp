@@ -4,6 +4,7 @@
 // later beams pass through it, points beyond the sensor range are untouched.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <map>
@@ -347,23 +348,72 @@ TEST(DynamicFilter, FallingSnowIsRemovedOnceSeenThrough) {
   ASSERT_GT(flakes_world.size(), 100u);
   const auto st = mapper.update(snowy, pose(5));
   EXPECT_GE(st.inserted, static_cast<std::int64_t>(flakes_world.size() * 9 / 10));  // flakes are isolated
-  auto flakes_left = [&] {
-    const PointCloud m = mapper.local_map_cloud();
-    std::int64_t n = 0;
-    for (const auto& f : flakes_world)
-      for (Eigen::Index i = 0; i < m.size(); ++i)
-        if ((m.point(i) - f).squaredNorm() < 1e-10f) {
-          ++n;
+  // Per flake: −1 when it is not in the map, else whether the map took it for a lone point (isolated: fewer than
+  // two other map points within 3ρ, so §4's rule on the point itself) or for a surface (flakes that fell close
+  // enough together to fit a plane: the surface-aware rule compares the beam with that plane's crossing, weaker
+  // evidence for a plane of random orientation).
+  auto flakes_in_map = [&] {
+    std::vector<std::pair<Eigen::Vector3f, int>> points;  // (removed points leave the map at commit())
+    for (const auto& [key, mp] : snapshot(mapper.local_map_for_testing())) points.emplace_back(mp.position, mp.isolated);
+    std::vector<int> state(flakes_world.size(), -1);
+    for (std::size_t f = 0; f < flakes_world.size(); ++f)
+      for (const auto& [x, isolated] : points)
+        if ((x - flakes_world[f]).squaredNorm() < 1e-10f) {
+          state[f] = isolated;
           break;
         }
-    return n;
+    return state;
   };
-  const std::int64_t inserted_flakes = flakes_left();
-  for (int k = 6; k < 9; ++k) mapper.update(test::scan_scene(scene, pose(k), rng), pose(k));
-  const std::int64_t left = flakes_left();
+  const auto inserted_state = flakes_in_map();
+  const std::int64_t inserted_flakes = std::count_if(inserted_state.begin(), inserted_state.end(), [](int v) { return v >= 0; });
+  // Brute-force oracle of "seen through": in one of the later scans, the flake's nearest beam in (φ, θ) lies
+  // within β_h / 2 of it (w_d1 ≥ 0.75: from the 0.6 prior, one such pass takes p above τ_d) and hit something at
+  // least 0.5 m beyond it. A flake no later beam came that close to has had no such evidence yet.
+  const double beta_h = dyn_config().dynamic_filter.beam_half_angle;
+  std::vector<char> seen_through(flakes_world.size(), 0);
+  for (int k = 6; k < 9; ++k) {
+    const PointCloud scan = test::scan_scene(scene, pose(k), rng);
+    mapper.update(scan, pose(k));
+    std::vector<Eigen::Vector2d> angles(static_cast<std::size_t>(scan.size()));
+    auto angles_of = [](const Eigen::Vector3d& p) {
+      return Eigen::Vector2d(std::atan2(p.z(), std::hypot(p.x(), p.y())), std::atan2(p.y(), p.x()));
+    };
+    for (Eigen::Index i = 0; i < scan.size(); ++i)
+      angles[static_cast<std::size_t>(i)] = angles_of(scan.point(i).cast<double>());
+    const Isometry3 inv = pose(k).inverse();
+    for (std::size_t f = 0; f < flakes_world.size(); ++f) {
+      const Eigen::Vector3d m = inv * flakes_world[f].cast<double>();
+      const Eigen::Vector2d a = angles_of(m);
+      double best = 1e9;
+      Eigen::Index nearest = 0;
+      for (Eigen::Index i = 0; i < scan.size(); ++i) {
+        double dt = std::abs(angles[static_cast<std::size_t>(i)].y() - a.y());
+        dt = std::min(dt, 2 * M_PI - dt);
+        const double dp = angles[static_cast<std::size_t>(i)].x() - a.x();
+        const double d2 = dp * dp + dt * dt;
+        if (d2 < best) best = d2, nearest = i;
+      }
+      if (best <= 0.25 * beta_h * beta_h && scan.point(nearest).cast<double>().norm() > m.norm() + 0.5)
+        seen_through[f] = 1;
+    }
+  }
+  const auto final_state = flakes_in_map();
+  std::int64_t left = 0, seen = 0, seen_left_isolated = 0;
+  for (std::size_t f = 0; f < flakes_world.size(); ++f) {
+    seen += seen_through[f];
+    left += final_state[f] >= 0;
+    seen_left_isolated += seen_through[f] && final_state[f] == 1;
+  }
   RecordProperty("flakes_inserted", std::to_string(inserted_flakes));
   RecordProperty("flakes_left_after_3_scans", std::to_string(left));
-  EXPECT_LE(left, inserted_flakes / 20) << left << " of " << inserted_flakes << " flakes still in the map";
+  RecordProperty("flakes_seen_through", std::to_string(seen));
+  RecordProperty("flakes_seen_through_isolated_left", std::to_string(seen_left_isolated));
+  // Measured over 230 fresh seeds (2026-12-20): 94–98 % of the flakes seen through; of the isolated flakes seen
+  // through, at most 2 left in a run (15 in 110 000); all flakes left ≤ 5.3 % (median 2.5 %; a 5 % bound
+  // failed about 1 run in 200), nearly all of them surface-like clusters, whose removal takes more passes.
+  EXPECT_GE(seen, static_cast<std::int64_t>(flakes_world.size()) * 8 / 10) << "later scans saw through too few";
+  EXPECT_LE(seen_left_isolated, std::max<std::int64_t>(2, seen / 100)) << "isolated flakes seen through, still in the map";
+  EXPECT_LE(left, inserted_flakes / 10) << left << " of " << inserted_flakes << " flakes still in the map";
 }
 
 TEST(DynamicFilter, PointsBeyondTheSensorRangeAreUntouched) {
