@@ -131,7 +131,7 @@ TEST(RunSupport, TruthTrackedFromWhereTheOperatorPutTheRobot) {
   const std::size_t j = 381 + 370;  // return leg: x = 20 − 0.05·370 = 1.5
   ASSERT_NEAR(path.poses()[j].x, 1.5, 1e-9);
   const control::Pose2D robot{1.5, 0.0, 1.2};
-  const auto anchor = closed_loop::detail::anchor_at(path, std::numeric_limits<std::size_t>::max(), j);
+  const auto anchor = path.anchor(j);
   EXPECT_EQ(anchor.segment, 1u);
   EXPECT_DOUBLE_EQ(anchor.s, path.poses()[j].s);
   control::ControlDiagnostics controller;  // from before the intervention: the return leg, near j
@@ -143,9 +143,9 @@ TEST(RunSupport, TruthTrackedFromWhereTheOperatorPutTheRobot) {
   EXPECT_LT(p.cross_track, 1e-9);
   EXPECT_EQ(closed_loop::detail::project_truth(path, robot, std::nullopt, controller).segment, 0u);  // global
   // A pose given with its segment stays there; the first pose of each segment is found as well.
-  EXPECT_EQ(closed_loop::detail::anchor_at(path, 0, 10).segment, 0u);
-  EXPECT_EQ(closed_loop::detail::anchor_at(path, 99, 380).segment, 0u);
-  EXPECT_EQ(closed_loop::detail::anchor_at(path, 99, 381).segment, 1u);
+  EXPECT_EQ(path.anchor(10, 0).segment, 0u);
+  EXPECT_EQ(path.anchor(380, 99).segment, 0u);
+  EXPECT_EQ(path.anchor(381, 99).segment, 1u);
 }
 
 TEST(RunSupport, DistanceIgnoresJitterAtRestAndCountsMotion) {
@@ -229,7 +229,7 @@ TEST(RunSupport, TrueProjectionUngatedWhileTurningInPlace) {
     add(0.3 + 3.0 * std::sin(a), 3.0 - 3.0 * std::cos(a), a);
   }
   const control::ReferencePath path(t);
-  const auto start = closed_loop::detail::anchor_at(path, 0, 0);
+  const auto start = path.anchor(0, 0);
   control::ControlDiagnostics controller;  // on segment 0, at its start
   // Turning in place, 1.65 rad off the start's heading: within 90° of the curve's edges from 0.54 m in.
   const control::Pose2D robot{0.0, 0.0, 1.65};

@@ -87,6 +87,26 @@ TEST(ReferencePath, FrenetSignsForwardAndBackward) {
   EXPECT_EQ(q.index, 0u);
 }
 
+// The tracking start at a given pose (a resume, an operator's reposition): its segment found, or kept when given;
+// the pose clamped to the path and into the segment; the pose's arc length.
+TEST(ReferencePath, AnchorAtAPose) {
+  ReferenceTrajectory t = make_trajectory(line(0, 0, 0, 5.0), 1, 0);                 // poses 0..100, forwards
+  append(t, make_trajectory(line(5.0, 0, kPi, 5.0), -1, 1, 20));  // then backwards to the start
+  const ReferencePath p(t);
+  ASSERT_EQ(p.segments().size(), 2u);
+  const std::size_t b1 = p.segments()[1].begin;
+  for (std::size_t i : {std::size_t{0}, std::size_t{37}, b1 - 1, b1, b1 + 12, p.size() - 1}) {
+    const Projection a = p.anchor(i);
+    EXPECT_EQ(a.segment, i < b1 ? 0u : 1u) << i;
+    EXPECT_EQ(a.index, i);
+    EXPECT_DOUBLE_EQ(a.s, p.poses()[i].s);
+  }
+  EXPECT_EQ(p.anchor(p.size() + 50).index, p.size() - 1);  // clamped to the path
+  const Projection kept = p.anchor(b1 + 12, 0);           // segment given: clamped into it
+  EXPECT_EQ(kept.segment, 0u);
+  EXPECT_EQ(kept.index, b1 - 1);
+}
+
 TEST(ReferencePath, ReversedTurnsHeadingsByPiAndKeepsDrivingDirections) {
   ReferenceTrajectory t = make_trajectory(concat(line(0, 0, 0, 10.0), arc(10, 0, 0, 5, true, 5 * kPi / 2)));
   const double x_end = t.back().pose.translation().x(), y_end = t.back().pose.translation().y();

@@ -282,7 +282,7 @@ RunOutcome run_repeat(const sim::World& base, const sim::SimConfig& sim_config,
         const auto q = place(j);
         simulator.teleport(q.x, q.y, q.yaw);
         odometer.jump_to(Eigen::Vector2d(q.x, q.y));  // the operator carried it: not distance driven
-        true_proj = detail::anchor_at(true_path, std::numeric_limits<std::size_t>::max(), j);
+        true_proj = true_path.anchor(j);
         pending_reposition = j;
         pose_given = false;
         resume_at = simulator.time() + o.operator_delay;

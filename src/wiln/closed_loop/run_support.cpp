@@ -7,20 +7,6 @@
 
 namespace wiln::closed_loop::detail {
 
-control::Projection anchor_at(const control::ReferencePath& path, std::size_t segment, std::size_t pose) {
-  const auto& segments = path.segments();
-  if (segment >= segments.size()) {  // find the segment that holds the pose
-    segment = 0;
-    while (segment + 1 < segments.size() && pose >= segments[segment].end) ++segment;
-  }
-  const control::PathSegment& g = segments[segment];
-  control::Projection anchor;
-  anchor.segment = segment;
-  anchor.index = std::clamp(pose, g.begin, g.end - 1);
-  anchor.s = path.poses()[anchor.index].s;
-  return anchor;
-}
-
 control::Projection project_truth(const control::ReferencePath& true_path, const control::Pose2D& robot,
                                   const std::optional<control::Projection>& previous,
                                   const control::ControlDiagnostics& controller, bool gate_heading) {
@@ -31,7 +17,7 @@ control::Projection project_truth(const control::ReferencePath& true_path, const
     return true_path.project_local(robot, *previous, kForward, kBackward, gate_heading);
   // The controller moved to another segment: search the true path around the pose it projects on (the true
   // path holds the truth at the reference path's poses, so indices correspond).
-  return true_path.project_local(robot, anchor_at(true_path, controller.segment, controller.index), kForward,
+  return true_path.project_local(robot, true_path.anchor(controller.index, controller.segment), kForward,
                                  kBackward, gate_heading);
 }
 

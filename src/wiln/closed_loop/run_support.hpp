@@ -62,11 +62,6 @@ inline Isometry3 truth_in_local_map(const ReferenceTrajectory& path, const Refer
   return path[i].pose * truth_path[i].pose.inverse() * world_robot;
 }
 
-// A projection to search from, at pose `pose` of segment `segment` (a segment past the end: the one holding the
-// pose). After the operator puts the robot on the taught true pose j, the truth is tracked from j: a global
-// projection would take a round trip's other pass if it lies nearer.
-control::Projection anchor_at(const control::ReferencePath& path, std::size_t segment, std::size_t pose);
-
 // The true pose projected on the taught true path, tracked from its previous projection and kept on the
 // segment the controller follows: a round trip's two passes overlap, and a projection left on the first pass
 // would measure the second against it (ending a from-the-end repeat of C with a 1 m "error" at the goal).

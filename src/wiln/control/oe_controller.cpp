@@ -90,14 +90,11 @@ ControlOutput OrthogonalExponentialController::update(const Pose2D& robot) {
     p = path_.project_local(robot, *last_, c_.window_forward, c_.window_backward, !turning_);
   } else if (start_s_) {
     // Resume: a fake previous projection at the requested arc length.
-    Projection prev;
     const auto& poses = path_.poses();
     const auto it = std::upper_bound(poses.begin(), poses.end(), *start_s_,
                                      [](double s, const PathPose& q) { return s < q.s; });
-    prev.index = it == poses.begin() ? 0 : static_cast<std::size_t>(it - poses.begin()) - 1;
+    Projection prev = path_.anchor(it == poses.begin() ? 0 : static_cast<std::size_t>(it - poses.begin()) - 1);
     prev.s = std::clamp(*start_s_, 0.0, path_.length());
-    for (std::size_t k = 0; k < segs.size(); ++k)
-      if (prev.index >= segs[k].begin && prev.index < segs[k].end) prev.segment = k;
     // No heading gate: the arc length is given (the window holds the leg), and a resume may come in the middle
     // of a turn in place (the repeat resets the controller on every sweep while it waits).
     p = path_.project_local(robot, prev, c_.window_forward, c_.window_backward, false);

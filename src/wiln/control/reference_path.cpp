@@ -265,6 +265,20 @@ Projection ReferencePath::project_local(const Pose2D& robot, const Projection& p
   return project_edges(robot, seg, first, last, previous.s, gate_heading);
 }
 
+Projection ReferencePath::anchor(std::size_t pose, std::size_t segment) const {
+  pose = std::min(pose, poses_.size() - 1);
+  if (segment >= segments_.size()) {  // the segment that holds the pose
+    segment = 0;
+    while (segment + 1 < segments_.size() && pose >= segments_[segment].end) ++segment;
+  }
+  const PathSegment& g = segments_[segment];
+  Projection a;
+  a.segment = segment;
+  a.index = std::clamp(pose, g.begin, g.end - 1);
+  a.s = poses_[a.index].s;
+  return a;
+}
+
 Projection ReferencePath::project_segment_start(const Pose2D& robot, std::size_t segment, double forward) const {
   const PathSegment& g = segments_.at(segment);
   std::size_t last = g.begin;

@@ -104,6 +104,11 @@ class ReferencePath {
   // heading says nothing about which pass it is on).
   Projection project_local(const Pose2D& robot, const Projection& previous, double forward, double backward,
                            bool gate_heading = true) const;
+  // A projection to track from, at pose `pose` (clamped to the path) of segment `segment` (clamped into it; a
+  // segment past the end: the one holding the pose), with that pose's arc length: where a resume at a given
+  // arc length, or an operator who put the robot on a taught pose, starts the tracking from (a global
+  // projection could take a round trip's other pass).
+  Projection anchor(std::size_t pose, std::size_t segment = static_cast<std::size_t>(-1)) const;
   // Into segment `segment`, over its edges with arc length ≤ its start + forward (joining the next segment).
   Projection project_segment_start(const Pose2D& robot, std::size_t segment, double forward) const;
 
