@@ -101,7 +101,7 @@ TEST(MappingConfig, UpdateConditions) {
 
 TEST(MappingConfig, SensorRangeIsTheRegistrationRadius) {
   MappingConfig c = parse("mapping: {sensor_range: 80}");
-  registration::ReadingFilterChain chain = registration::table1_reading_filters();
+  const registration::IcpConfig chain;  // Table 1's chain
   EXPECT_NO_THROW(resolve_shared_parameters(c, chain));
   EXPECT_EQ(c.input_filters.size(), 2u);  // the chain's two boxes
   c = parse("mapping: {sensor_range: 60}");
@@ -116,4 +116,21 @@ TEST(MappingConfig, SensorRangeIsTheRegistrationRadius) {
   EXPECT_TRUE(c.input_filters_given);
   resolve_shared_parameters(c, chain);
   EXPECT_EQ(c.input_filters.size(), 1u);
+}
+
+TEST(MappingConfig, SurfaceNormalsAreTheRegistrationReferencesNormals) {
+  // n_n: the map's normals and a reference's computed normals are one Table 1 parameter.
+  registration::IcpConfig registration;
+  MappingConfig c = parse("mapping: {surface_normals: {knn: 15}}");
+  EXPECT_NO_THROW(resolve_shared_parameters(c, registration));
+  c = parse("mapping: {surface_normals: {knn: 10}}");
+  try {
+    resolve_shared_parameters(c, registration);
+    FAIL() << "no error";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("n_n"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("registration.reference.surface_normals"), std::string::npos) << e.what();
+  }
+  registration.reference.normals.knn = 10;
+  EXPECT_NO_THROW(resolve_shared_parameters(c, registration));
 }

@@ -99,9 +99,18 @@ MappingConfig read_mapping_config(config::Section s) {
   return c;
 }
 
-void resolve_shared_parameters(MappingConfig& m, const registration::ReadingFilterChain& chain) {
+void resolve_shared_parameters(MappingConfig& m, const registration::IcpConfig& registration) {
+  const auto& rn = registration.reference.normals;
+  const auto& mn = m.surface_normals;
+  if (rn.knn != mn.knn || rn.min_planarity_ratio != mn.min_planarity_ratio) {
+    std::ostringstream os;
+    os << "config: 'registration.reference.surface_normals' (knn " << rn.knn << ", min_planarity_ratio "
+       << rn.min_planarity_ratio << ") differs from 'mapping.surface_normals' (knn " << mn.knn
+       << ", min_planarity_ratio " << mn.min_planarity_ratio << "): both are the report's n_n; set them equal";
+    throw ConfigError(os.str());
+  }
   registration::ReadingFilterChain boxes;
-  for (const auto& f : chain) {
+  for (const auto& f : registration.reading_filters) {
     if (const auto* r = dynamic_cast<const registration::RadiusFilter*>(f.get())) {
       if (std::abs(r->max_radius() - m.sensor_range) > 1e-9) {
         std::ostringstream os;

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "wiln/core/config.hpp"
+#include "wiln/registration/icp.hpp"
 #include "wiln/registration/reading_filters.hpp"
 
 namespace wiln::mapping {
@@ -88,9 +89,14 @@ registration::ReadingFilterChain table1_body_filters();
 // Reads the `mapping` section (absent keys take the defaults above). Throws ConfigError naming the key.
 MappingConfig read_mapping_config(config::Section mapping);
 
-// Ties the mapping section to the registration chain it runs beside: r is one parameter (§3.2's radius filter and
-// §3.3's sensor range), so a chain whose radius filter disagrees with sensor_range is a ConfigError; and when the
-// mapping section gave no input_filters, the chain's bounding boxes (the robot body) are used.
-void resolve_shared_parameters(MappingConfig& mapping, const registration::ReadingFilterChain& registration_chain);
+// Ties the mapping section to the registration section it runs beside; Table 1 parameters that both name are
+// one parameter:
+//  - r (§3.2's radius filter and §3.3's sensor range): a chain whose radius filter disagrees with sensor_range
+//    is a ConfigError;
+//  - n_n (the map's normals, and those computed for a reference that comes without normals: a map built here
+//    must match what `wiln register` computes for the same cloud): surface_normals knn and
+//    min_planarity_ratio must be equal in both;
+// and when the mapping section gave no input_filters, the chain's bounding boxes (the robot body) are used.
+void resolve_shared_parameters(MappingConfig& mapping, const registration::IcpConfig& registration);
 
 }  // namespace wiln::mapping

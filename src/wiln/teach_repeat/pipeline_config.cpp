@@ -30,21 +30,7 @@ PipelineConfig read_pipeline_config(const config::Document& doc, const std::stri
   c.localizer.icp = registration::read_icp_config(doc.section("registration"));
   c.localizer.prior = prior::read_prior_config(doc.section("prior"));
   c.mapping = mapping::read_mapping_config(doc.section("mapping"));
-  mapping::resolve_shared_parameters(c.mapping, c.localizer.icp.reading_filters);
-  // n_n is one parameter of Table 1: the map's normals (mapping) and those of a reference that comes without
-  // normals (registration) must be computed alike, or a map built here would not match what `wiln register`
-  // computes for the same cloud.
-  {
-    const auto& rn = c.localizer.icp.reference.normals;
-    const auto& mn = c.mapping.surface_normals;
-    if (rn.knn != mn.knn || rn.min_planarity_ratio != mn.min_planarity_ratio) {
-      std::ostringstream os;
-      os << "config: 'registration.reference.surface_normals' (knn " << rn.knn << ", min_planarity_ratio "
-         << rn.min_planarity_ratio << ") differs from 'mapping.surface_normals' (knn " << mn.knn
-         << ", min_planarity_ratio " << mn.min_planarity_ratio << "): both are the report's n_n; set them equal";
-      throw ConfigError(os.str());
-    }
-  }
+  mapping::resolve_shared_parameters(c.mapping, c.localizer.icp);  // r and n_n are one parameter each
   c.controller = control::read_controller_config(doc.section("path_following"));
   {
     config::Section teach = doc.section("teach");
