@@ -218,3 +218,15 @@ TEST(Odometry, LateWheelStartWarnsOnlyPastTheTimeout) {
     EXPECT_LT(integ.trajectory().poses().back().isometry().translation().norm(), 1e-9);
   }
 }
+
+// A warning that recurs on every step makes its message once: the counted occurrences do not format it again.
+TEST(Warnings, LazyMessageIsMadeOnlyWhenPrinted) {
+  std::vector<std::string> printed;
+  Warnings w([&](const std::string& m) { printed.push_back(m); });
+  int made = 0;
+  for (int k = 0; k < 100; ++k) w.warn("stale", [&] { return "stale " + std::to_string(++made); });
+  EXPECT_EQ(made, 1);
+  EXPECT_EQ(w.count("stale"), 100);
+  ASSERT_EQ(printed.size(), 1u);
+  EXPECT_EQ(printed[0].rfind("stale 1 (further 'stale' warnings", 0), 0u) << printed[0];
+}

@@ -51,22 +51,25 @@ Eigen::Vector3d PriorIntegrator::body_velocity_at(double t) {
     // The streams start unevenly (an IMU sample or two before the first wheel sample is normal): only a wheel
     // stream still missing wheel_timeout after the first IMU pose is worth a warning.
     if (!first_query_) first_query_ = t;
-    if (t - *first_query_ > opt_.wheel_timeout) {
-      char buf[200];
-      std::snprintf(buf, sizeof buf,
-                    "no wheel odometry %.2f s after the first IMU sample: the prior holds its position until the "
-                    "first wheel sample",
-                    t - *first_query_);
-      warnings_->warn("wheel_missing", buf);
-    }
+    if (t - *first_query_ > opt_.wheel_timeout)
+      warnings_->warn("wheel_missing", [&] {
+        char buf[200];
+        std::snprintf(buf, sizeof buf,
+                      "no wheel odometry %.2f s after the first IMU sample: the prior holds its position until the "
+                      "first wheel sample",
+                      t - *first_query_);
+        return std::string(buf);
+      });
     return Eigen::Vector3d::Zero();
   }
   if (t - velocity_->t > opt_.wheel_timeout) {
     stale_steps_++;
-    char buf[160];
-    std::snprintf(buf, sizeof buf, "wheel odometry stale (%.3f s old at t=%.6f s): the prior holds its position",
-                  t - velocity_->t, t);
-    warnings_->warn("wheel_stale", buf);
+    warnings_->warn("wheel_stale", [&] {
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "wheel odometry stale (%.3f s old at t=%.6f s): the prior holds its position",
+                    t - velocity_->t, t);
+      return std::string(buf);
+    });
     return Eigen::Vector3d::Zero();
   }
   return velocity_->linear;

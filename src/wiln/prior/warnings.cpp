@@ -7,7 +7,11 @@ namespace wiln::prior {
 Warnings::Warnings() : sink_([](const std::string& m) { std::cerr << "wiln: warning: " << m << "\n"; }) {}
 
 void Warnings::warn(const std::string& kind, const std::string& message) {
-  if (counts_[kind]++ == 0 && sink_) sink_(message + " (further '" + kind + "' warnings are counted, not printed)");
+  if (counts_[kind]++ == 0 && sink_) print(kind, message);
+}
+
+void Warnings::print(const std::string& kind, const std::string& message) const {
+  sink_(message + " (further '" + kind + "' warnings are counted, not printed)");
 }
 
 std::int64_t Warnings::count(const std::string& kind) const {
