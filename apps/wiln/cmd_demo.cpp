@@ -3,7 +3,7 @@
 // accumulation, then prints a table in the form of the report's Table 2 and plots the cross-track error
 // against distance in the form of its Fig. 11. `--full` runs the report's campaign (3 teaches, 14 repeats).
 // By default each teach stops after `--teach-seconds` (50 s: ≈ 57 m of each path) so that the whole demo fits in
-// ≈ 15 minutes on two cores at the pipeline's present cost (docs/teach_repeat.md); 0 teaches whole paths.
+// ≈ 5 minutes on two cores at the pipeline's present cost (docs/teach_repeat.md); 0 teaches whole paths.
 #include <algorithm>
 #include <atomic>
 #include <condition_variable>

@@ -1,6 +1,7 @@
-// Closed loop in the simulator (issue 6, "Tests in CI"): the first 45 m of path C taught by the scripted
-// operator, then repeated by wiln itself at v_nom = 1.5 m/s, with the acceptance bounds of the issue. (45 m,
-// not the whole path: the pipeline's cost — BENCHMARKS.md — makes a longer run too slow for CI; the full
+// Closed loop in the simulator (issue 6, "Tests in CI") at Table 1's parameters: the first 45 m of path C taught
+// by the scripted operator, then repeated by wiln itself at v_nom = 1.5 m/s, with the acceptance bounds of the
+// issue. (45 m: Table 1's map density makes a teach cost ≈ 0.3 s of CPU per sweep — BENCHMARKS.md; the 200 m
+// closed loop in the reduced world, test_closed_loop_long.cpp, runs the one-core profile; the whole-path
 // acceptance runs are in BENCHMARKS.md.)
 #include <gtest/gtest.h>
 
@@ -19,6 +20,7 @@
 #include "wiln/sim/scene.hpp"
 #include "wiln/store/map_database.hpp"
 #include "wiln/teach_repeat/pipeline_config.hpp"
+#include "closed_loop_checks.hpp"
 #include "test_support.hpp"
 
 namespace fs = std::filesystem;
@@ -26,40 +28,9 @@ using namespace wiln;
 
 namespace {
 
-fs::path temp_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("wiln_closed_loop_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
-
-struct Fixture {
-  sim::SimConfig sim;
-  sim::World world;
-  std::shared_ptr<const sim::Scene> scene;
-  teach_repeat::PipelineConfig pipeline;
-  fs::path dir, db;
-  closed_loop::RunOutcome teach;
-
-  Fixture() {
-    sim = sim::read_sim_config(config::Section(YAML::Node(), "sim"));
-    world = sim::generate_world(sim.world, 3);
-    scene = std::make_shared<const sim::Scene>(world);
-    pipeline = teach_repeat::load_pipeline_config((test::source_dir() / "config" / "wiln.yaml").string());
-    dir = temp_dir("loop");
-    db = dir / "maps.db";
-    closed_loop::TeachRunOptions t;
-    t.path = "C";
-    t.db = db;
-    t.map_name = "C-short";
-    t.duration = 40;  // 2 s at rest, then ≈ 45 m of the forest road
-    t.out = dir / "teach";
-    teach = closed_loop::run_teach(world, sim, pipeline, t, scene);
-  }
-};
-
-Fixture& fixture() {
-  static Fixture f;
+test::TaughtRoad& fixture() {
+  // The first 40 s of path C: 2 s at rest, then ≈ 45 m of the forest road, at Table 1's parameters.
+  static test::TaughtRoad f("loop", test::default_sim_config(), 3, "config/wiln.yaml", "C", "C-short", 40);
   return f;
 }
 
@@ -96,57 +67,27 @@ TEST(ClosedLoop, TeachBuildsAMapAndAPathCloseToTheTruth) {
 
 TEST(ClosedLoop, RepeatInClearWeatherMeetsTheIssueBounds) {
   auto& f = fixture();
-  closed_loop::RepeatRunOptions r;
-  r.db = f.db;
-  r.map_name = "C-short";
+  closed_loop::RepeatRunOptions r = f.repeat_options();
   r.out = f.dir / "repeat";
   const auto out = closed_loop::run_repeat(f.world, f.sim, f.pipeline, r, f.scene);
   const auto& s = out.summary;
-  EXPECT_TRUE(s.completed);
-  EXPECT_EQ(s.collisions, 0);
-  EXPECT_TRUE(s.interventions.empty()) << s.interventions.front().cause;
-  EXPECT_LE(s.cross_track_median_m, 0.10);
-  EXPECT_LE(s.cross_track_max_m, 1.0);
-  // Physically: the true robot against the true taught path.
-  EXPECT_LE(s.cross_track_true_median_m, 0.10);
-  EXPECT_LE(s.cross_track_true_max_m, 1.0);
+  test::expect_repeat_meets_issue_bounds(s, "repeat clear");
   EXPECT_LE(s.localization_error_median_m, 0.10);
-  std::printf("[ measured ] repeat clear: cross-track median %.3f max %.3f m (true %.3f / %.3f), localization "
-              "error median %.3f max %.3f m, %lld sweeps, processing median %.0f ms\n",
-              s.cross_track_median_m, s.cross_track_max_m, s.cross_track_true_median_m, s.cross_track_true_max_m,
-              s.localization_error_median_m, s.localization_error_max_m, static_cast<long long>(s.sweeps),
-              s.processing_ms_median);
   EXPECT_TRUE(fs::exists(f.dir / "repeat" / "summary.json"));
   EXPECT_TRUE(fs::exists(f.dir / "repeat" / "sweeps.csv"));
 }
 
 TEST(ClosedLoop, RepeatFromTheEndInSnowfall) {
   auto& f = fixture();
-  sim::SimConfig snow = f.sim;
-  snow.weather.precipitation = "snowfall";
-  closed_loop::RepeatRunOptions r;
-  r.db = f.db;
-  r.map_name = "C-short";
-  r.from_end = true;
+  closed_loop::RepeatRunOptions r = f.repeat_options(true);
   r.seed = 9;
-  const auto out = closed_loop::run_repeat(f.world, snow, f.pipeline, r, f.scene);
-  const auto& s = out.summary;
-  EXPECT_TRUE(s.completed);
-  EXPECT_EQ(s.collisions, 0);
-  EXPECT_TRUE(s.interventions.empty()) << s.interventions.front().cause;
-  EXPECT_LE(s.cross_track_median_m, 0.10);
-  EXPECT_LE(s.cross_track_max_m, 1.0);
-  EXPECT_LE(s.cross_track_true_median_m, 0.10);
-  EXPECT_LE(s.cross_track_true_max_m, 1.0);
-  std::printf("[ measured ] repeat from the end in snowfall: cross-track true median %.3f max %.3f m\n",
-              s.cross_track_true_median_m, s.cross_track_true_max_m);
+  const auto out = f.repeat(r, "snowfall");
+  test::expect_repeat_meets_issue_bounds(out.summary, "repeat from the end in snowfall");
 }
 
 TEST(ClosedLoop, AWrongInitialPoseIsRefusedNotFollowed) {
   auto& f = fixture();
-  closed_loop::RepeatRunOptions r;
-  r.db = f.db;
-  r.map_name = "C-short";
+  closed_loop::RepeatRunOptions r = f.repeat_options();
   r.marker_error_translation = 0;  // the robot is where the path starts...
   r.marker_error_yaw = 0;
   r.given_pose_offset = from_xyz_rpy(6.0, 0, 0, 0, 0, 0.6);  // ...but the operator gives a pose 6 m and 34° off
