@@ -171,6 +171,7 @@ Isometry3 closer_by_5deg(const Isometry3& truth) {
 
 TEST(IcpReal, CarClouds14DegreesFromIdentityAndFromACloserGuess) {
   WILN_REQUIRE_DATA("libpointmatcher/car_cloud400.csv");
+  { WILN_REQUIRE_DATA("libpointmatcher/carCloudList.csv"); }  // the truth (a scope: the macro declares a name)
   const auto dir = test::data_dir() / "libpointmatcher";
   const PointCloud ref = io::read_cloud(dir / "car_cloud400.csv");
   const PointCloud reading = io::read_cloud(dir / "car_cloud401.csv");

@@ -26,5 +26,5 @@ if(TARGET wiln_mapper AND TARGET wiln_path_follower AND TARGET wiln_sim_node)
   # One CTest test (not gtest discovery): it owns a rosmaster on its own port, so it can run beside the others;
   # started early (COST) because it is one of the longest.
   add_test(NAME ros_nodes_integration COMMAND wiln_ros_nodes_test)
-  set_tests_properties(ros_nodes_integration PROPERTIES LABELS ros TIMEOUT 400 COST 40000)
+  set_tests_properties(ros_nodes_integration PROPERTIES LABELS ros TIMEOUT 900 COST 40000)  # > the test's own guards
 endif()

@@ -8,6 +8,7 @@
 // was acknowledged, so a mapper slower than real time stalls the simulated world instead of losing sweeps —
 // the in-process closed loop's contract (src/wiln/closed_loop). A missing acknowledgement is waited for
 // ~sync_timeout wall seconds, then the simulator goes on (warned) until acknowledgements come again.
+#include <algorithm>
 #include <array>
 #include <atomic>
 #include <chrono>
@@ -235,7 +236,11 @@ class SimNode {
     if (last_sweep_ < 0 || sync_lost_) return;
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                                                 std::chrono::duration<double>(s_.sync_timeout));
-    const bool ok = cv_.wait_until(lock, deadline, [&] { return acked_ >= last_sweep_ - 1e-6 || !ros::ok(); });
+    const auto done = [&] { return acked_ >= last_sweep_ - 1e-6 || !ros::ok(); };
+    // In slices of 0.1 s: a shutdown (SIGINT) does not notify cv_, and must not wait out the whole timeout.
+    bool ok = done();
+    while (!ok && std::chrono::steady_clock::now() < deadline)
+      ok = cv_.wait_until(lock, std::min(deadline, std::chrono::steady_clock::now() + std::chrono::milliseconds(100)), done);
     if (!ok) {
       sync_lost_ = true;
       ROS_WARN("wiln_sim: no acknowledgement of the sweep at %.3f on %s within %.1f s; running on without lock-step "

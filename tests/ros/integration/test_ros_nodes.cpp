@@ -334,7 +334,9 @@ TEST(RosNodes, TeachThroughServicesThenRepeatAgainstGroundTruth) {
   }
   ok = ok && call("/wiln_sim/drive_operator");
   const auto teach0 = std::chrono::steady_clock::now();
-  ok = ok && wait_for("the operator's drive", 120s, [&] { return obs.sim_state == "OPERATOR_DONE"; });
+  // Hang guards, not speed limits: the simulator waits for the mapper's acknowledgement of each sweep, so the
+  // drive takes as long as the teach's map updates (≈ 45 s measured; several times that on a loaded machine).
+  ok = ok && wait_for("the operator's drive", 300s, [&] { return obs.sim_state == "OPERATOR_DONE"; });
   ok = ok && wait_for("the robot to stop", 30s, [&] { return obs.speed < 0.02; });
   const double teach_wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - teach0).count();
   {
@@ -389,7 +391,7 @@ TEST(RosNodes, TeachThroughServicesThenRepeatAgainstGroundTruth) {
   }
   const auto repeat0 = std::chrono::steady_clock::now();
   ok = ok && call("/play_line");
-  ok = ok && wait_for("GOAL_REACHED", 120s, [&] { return obs.status == "GOAL_REACHED"; });
+  ok = ok && wait_for("GOAL_REACHED", 300s, [&] { return obs.status == "GOAL_REACHED"; });
   const double repeat_wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - repeat0).count();
   if (ok) call("/cancel_trajectory");  // after the goal: a no-op that must still answer
   {
