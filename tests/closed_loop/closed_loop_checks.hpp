@@ -61,7 +61,8 @@ struct TaughtRoad {
     return r;
   }
   // A repeat in the taught world with `precipitation` ("clear", "snowfall", ...) falling.
-  closed_loop::RunOutcome repeat(const closed_loop::RepeatRunOptions& r, const std::string& precipitation) const {
+  closed_loop::RunOutcome repeat(const closed_loop::RepeatRunOptions& r,
+                                 const std::string& precipitation = "clear") const {
     sim::SimConfig weather = sim;
     weather.weather.precipitation = precipitation;
     return closed_loop::run_repeat(world, weather, pipeline, r, scene);

@@ -69,7 +69,7 @@ TEST(ClosedLoop, RepeatInClearWeatherMeetsTheIssueBounds) {
   auto& f = fixture();
   closed_loop::RepeatRunOptions r = f.repeat_options();
   r.out = f.dir / "repeat";
-  const auto out = closed_loop::run_repeat(f.world, f.sim, f.pipeline, r, f.scene);
+  const auto out = f.repeat(r);
   const auto& s = out.summary;
   test::expect_repeat_meets_issue_bounds(s, "repeat clear");
   EXPECT_LE(s.localization_error_median_m, 0.10);
@@ -92,7 +92,7 @@ TEST(ClosedLoop, AWrongInitialPoseIsRefusedNotFollowed) {
   r.marker_error_yaw = 0;
   r.given_pose_offset = from_xyz_rpy(6.0, 0, 0, 0, 0, 0.6);  // ...but the operator gives a pose 6 m and 34° off
   r.max_interventions = 0;
-  const auto out = closed_loop::run_repeat(f.world, f.sim, f.pipeline, r, f.scene);
+  const auto out = f.repeat(r);
   const auto& s = out.summary;
   EXPECT_FALSE(s.completed);
   ASSERT_FALSE(s.interventions.empty());

@@ -58,7 +58,7 @@ TEST(ClosedLoopLong, TeachOfTwoHundredMetres) {
 
 TEST(ClosedLoopLong, RepeatInClearWeather) {
   auto& f = fixture();
-  const auto out = closed_loop::run_repeat(f.world, f.sim, f.pipeline, f.repeat_options(), f.scene);
+  const auto out = f.repeat(f.repeat_options());
   test::expect_repeat_meets_issue_bounds(out.summary, "200 m repeat, clear");
   EXPECT_GT(out.summary.distance_m, 190.0);
   EXPECT_LE(out.summary.localization_error_median_m, 0.10);

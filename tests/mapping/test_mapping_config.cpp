@@ -24,6 +24,15 @@ std::string config_error(const std::string& yaml) {
   }
   return "";
 }
+// resolve_shared_parameters' ConfigError message, or "" when it accepts the pair.
+std::string resolve_error(MappingConfig& c, const registration::IcpConfig& registration) {
+  try {
+    resolve_shared_parameters(c, registration);
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
 }  // namespace
 
 TEST(MappingConfig, DefaultsAreTable1) {
@@ -105,12 +114,8 @@ TEST(MappingConfig, SensorRangeIsTheRegistrationRadius) {
   EXPECT_NO_THROW(resolve_shared_parameters(c, chain));
   EXPECT_EQ(c.input_filters.size(), 2u);  // the chain's two boxes
   c = parse("mapping: {sensor_range: 60}");
-  try {
-    resolve_shared_parameters(c, chain);
-    FAIL() << "no error";
-  } catch (const ConfigError& e) {
-    EXPECT_NE(std::string(e.what()).find("sensor_range"), std::string::npos) << e.what();
-  }
+  const std::string range_error = resolve_error(c, chain);
+  EXPECT_NE(range_error.find("sensor_range"), std::string::npos) << "'" << range_error << "'";
   // Explicit input filters are kept.
   c = parse("mapping: {input_filters: [{bounding_box: {x_min: -1, x_max: 1}}]}");
   EXPECT_TRUE(c.input_filters_given);
@@ -124,13 +129,9 @@ TEST(MappingConfig, SurfaceNormalsAreTheRegistrationReferencesNormals) {
   MappingConfig c = parse("mapping: {surface_normals: {knn: 15}}");
   EXPECT_NO_THROW(resolve_shared_parameters(c, registration));
   c = parse("mapping: {surface_normals: {knn: 10}}");
-  try {
-    resolve_shared_parameters(c, registration);
-    FAIL() << "no error";
-  } catch (const ConfigError& e) {
-    EXPECT_NE(std::string(e.what()).find("n_n"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("registration.reference.surface_normals"), std::string::npos) << e.what();
-  }
+  const std::string e = resolve_error(c, registration);
+  EXPECT_NE(e.find("n_n"), std::string::npos) << "'" << e << "'";
+  EXPECT_NE(e.find("registration.reference.surface_normals"), std::string::npos) << "'" << e << "'";
   registration.reference.normals.knn = 10;
   EXPECT_NO_THROW(resolve_shared_parameters(c, registration));
 }

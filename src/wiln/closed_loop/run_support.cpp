@@ -1,6 +1,5 @@
 #include "wiln/closed_loop/run_support.hpp"
 
-#include <algorithm>
 #include <cmath>
 
 #include <Eigen/Geometry>
