@@ -104,6 +104,59 @@ TEST(LocalMap, QueriesMatchBruteForce) {
   }
 }
 
+// The ball walk (neighbour queries, dirty marking) visits every point within the radius, only points of voxels
+// that meet the ball, and clearly fewer than the walk over the ball's bounding cube; a clip may shrink the ball
+// per block.
+TEST(LocalMap, BallWalkCoversTheBallAndLittleMore) {
+  WILN_SEEDED_RNG();
+  const GridGeometry g = GridGeometry::make(20.0, 0.1);
+  LocalMap map(g);
+  const auto pts = random_points(rng, 6000);
+  for (const auto& p : pts) {
+    MapPoint mp;
+    mp.position = p;
+    map.append(mp);
+  }
+  map.commit();
+  std::uniform_real_distribution<float> radius(0.05f, 3.0f);
+  std::int64_t in_ball = 0, in_cube = 0;
+  for (int q = 0; q < 400; ++q) {
+    Eigen::Vector3f c = pts[static_cast<std::size_t>(q * 13) % pts.size()] + random_unit(rng) * 0.3f;
+    if (q % 4 == 0) c = (c / static_cast<float>(g.voxel_size)).array().round() * static_cast<float>(g.voxel_size);  // on voxel corners
+    const float r = radius(rng);
+    const bool shrink = q % 5 == 0;  // the clip halves the radius in every block
+    const float r_eff = shrink ? 0.5f * r : r;
+    std::vector<const MapPoint*> seen;
+    map.for_each_run_in_ball(
+        c, r,
+        [&](const Block&, const Eigen::Vector3i&, const Eigen::Vector3i&, float& rb) {
+          if (shrink) rb = 0.5f * rb;
+          return true;
+        },
+        [&](const Block& b, std::uint32_t first, std::uint32_t last) {
+          for (std::uint32_t i = first; i < last; ++i) seen.push_back(&b.points[i]);
+          return true;
+        });
+    std::sort(seen.begin(), seen.end());
+    ASSERT_TRUE(std::adjacent_find(seen.begin(), seen.end()) == seen.end()) << "a point visited twice";
+    for (const MapPoint* m : seen) {
+      // Its voxel meets the ball.
+      const Eigen::Vector3f lo = g.voxel_of(m->position).cast<float>() * static_cast<float>(g.voxel_size);
+      const Eigen::AlignedBox3f voxel(lo, lo + Eigen::Vector3f::Constant(static_cast<float>(g.voxel_size)));
+      ASSERT_LE(voxel.exteriorDistance(c), r_eff * (1 + 1e-5f) + 1e-5f) << "q " << q;
+    }
+    map.for_each_in_box(c - Eigen::Vector3f::Constant(r_eff), c + Eigen::Vector3f::Constant(r_eff), [&](const MapPoint& m) {
+      ++in_cube;
+      if ((m.position - c).norm() <= r_eff) {
+        ASSERT_TRUE(std::binary_search(seen.begin(), seen.end(), &m)) << "missed a point in the ball, q " << q;
+      }
+    });
+    in_ball += static_cast<std::int64_t>(seen.size());
+  }
+  // A ball is 52 % of its cube; voxel granularity adds a shell. Measured 0.64 on these points (1.0 without the cut).
+  EXPECT_LT(static_cast<double>(in_ball), 0.8 * static_cast<double>(in_cube));
+}
+
 TEST(LocalMap, CellRoundTripIsBitExact) {
   WILN_SEEDED_RNG();
   const GridGeometry g = GridGeometry::make(20.0, 0.1);

@@ -260,10 +260,12 @@ void LocalMap::knn(const Eigen::Vector3f& p, int k, float max_distance, float st
   for (;;) {
     out.count = 0;
     const float R2 = R * R * 1.0001f;
-    for_each_run(
-        voxel_of(p - Eigen::Vector3f::Constant(R)), voxel_of(p + Eigen::Vector3f::Constant(R)),
+    for_each_run_in_ball(
+        p, R,
         // Only points within R count for exactness; a block whose points all lie farther is skipped.
-        [&](const Block& b, const Eigen::Vector3i&, const Eigen::Vector3i&) { return b.box.squaredExteriorDistance(p) <= R2; },
+        [&](const Block& b, const Eigen::Vector3i&, const Eigen::Vector3i&, float&) {
+          return b.box.squaredExteriorDistance(p) <= R2;
+        },
         [&](const Block& b, std::uint32_t first, std::uint32_t last) {
           for (std::uint32_t i = first; i < last; ++i) {
             const MapPoint& q = b.points[i];
@@ -274,8 +276,8 @@ void LocalMap::knn(const Eigen::Vector3f& p, int k, float max_distance, float st
           }
           return true;
         });
-    // Exact when the k-th distance is within the searched cube's inscribed ball, or when the cube covers
-    // max_distance; otherwise the k-th distance found bounds the true one: one more pass at that radius.
+    // Exact when the k-th distance is within the searched ball, or when the ball covers max_distance;
+    // otherwise the k-th distance found bounds the true one: one more pass at that radius.
     if (out.count == k && out.sq_distance[static_cast<std::size_t>(k - 1)] <= R * R) return;
     if (R >= max_distance) return;
     // (The small factor keeps sqrt(d)² ≥ d despite rounding, so that the next pass is final.)

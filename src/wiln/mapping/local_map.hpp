@@ -235,11 +235,24 @@ class LocalMap {
   // const, so that a walk may change the points' flags.
   template <class Clip, class Run>
   bool for_each_run(const Eigen::Vector3i& vmin, const Eigen::Vector3i& vmax, Clip&& clip, Run&& run) const {
-    return walk_runs(*this, vmin, vmax, clip, run);
+    return walk_runs<false>(*this, vmin, vmax, nullptr, clip, run);
   }
   template <class Clip, class Run>
   bool for_each_run(const Eigen::Vector3i& vmin, const Eigen::Vector3i& vmax, Clip&& clip, Run&& run) {
-    return walk_runs(*this, vmin, vmax, clip, run);
+    return walk_runs<false>(*this, vmin, vmax, nullptr, clip, run);
+  }
+  // The same walk over the voxels that intersect the ball of `radius` around `center` (columns outside it are
+  // skipped, each column's z run is cut to the ball): a ball is about half its bounding cube, and neighbour
+  // queries are balls. `clip(block, lo, hi, r)` may also shrink the ball's radius r for that block.
+  template <class Clip, class Run>
+  bool for_each_run_in_ball(const Eigen::Vector3f& center, float radius, Clip&& clip, Run&& run) const {
+    const Ball ball{center, radius};
+    return walk_runs<true>(*this, ball_voxel_min(ball), ball_voxel_max(ball), &ball, clip, run);
+  }
+  template <class Clip, class Run>
+  bool for_each_run_in_ball(const Eigen::Vector3f& center, float radius, Clip&& clip, Run&& run) {
+    const Ball ball{center, radius};
+    return walk_runs<true>(*this, ball_voxel_min(ball), ball_voxel_max(ball), &ball, clip, run);
   }
 
   // Appends a new point to its block's tail (creates the cell and block when needed). `point.voxel` is set here.
@@ -285,8 +298,15 @@ class LocalMap {
     std::array<CellSlot, 16> slots{};
   };
   Cell* lookup_cell(const CellKey& key) const;  // with a small direct-mapped cache
-  template <class Self, class Clip, class Run>
-  static bool walk_runs(Self& self, const Eigen::Vector3i& vmin, const Eigen::Vector3i& vmax, Clip& clip, Run& run);
+  struct Ball {
+    Eigen::Vector3f center;
+    float radius;
+  };
+  Eigen::Vector3i ball_voxel_min(const Ball& b) const { return voxel_of(b.center - Eigen::Vector3f::Constant(b.radius)); }
+  Eigen::Vector3i ball_voxel_max(const Ball& b) const { return voxel_of(b.center + Eigen::Vector3f::Constant(b.radius)); }
+  template <bool InBall, class Self, class Clip, class Run>
+  static bool walk_runs(Self& self, const Eigen::Vector3i& vmin, const Eigen::Vector3i& vmax, const Ball* ball,
+                        Clip& clip, Run& run);
   Block& block_for(Cell& cell, const Eigen::Vector3i& block_index);
   void invalidate_cache() const;
 
@@ -305,11 +325,13 @@ inline int floor_div(int a, int b) {
   return (a % b != 0 && ((a < 0) != (b < 0))) ? q - 1 : q;
 }
 
-template <class Self, class Clip, class Run>
-bool LocalMap::walk_runs(Self& self, const Eigen::Vector3i& vmin, const Eigen::Vector3i& vmax, Clip& clip, Run& run) {
+template <bool InBall, class Self, class Clip, class Run>
+bool LocalMap::walk_runs(Self& self, const Eigen::Vector3i& vmin, const Eigen::Vector3i& vmax, const Ball* ball,
+                         Clip& clip, Run& run) {
   const int n = self.g_.voxels_per_block;
   const Eigen::Vector3i bmin(floor_div(vmin.x(), n), floor_div(vmin.y(), n), floor_div(vmin.z(), n));
   const Eigen::Vector3i bmax(floor_div(vmax.x(), n), floor_div(vmax.y(), n), floor_div(vmax.z(), n));
+  const double s = self.g_.voxel_size, inv = 1.0 / s;
   for (int bx = bmin.x(); bx <= bmax.x(); ++bx)
     for (int by = bmin.y(); by <= bmax.y(); ++by)
       for (int bz = bmin.z(); bz <= bmax.z(); ++bz) {
@@ -317,13 +339,45 @@ bool LocalMap::walk_runs(Self& self, const Eigen::Vector3i& vmin, const Eigen::V
         if (!b || b->points.empty()) continue;
         const Eigen::Vector3i base = b->index * n;
         Eigen::Vector3i lo = (vmin - base).cwiseMax(b->vlo), hi = (vmax - base).cwiseMin(b->vhi);
-        if (!clip(*b, lo, hi) || b->indexed == 0 || (lo.array() > hi.array()).any()) continue;
-        for (int x = lo.x(); x <= hi.x(); ++x)
+        // Ball: squared radius in double with a small outward margin, so that the cut keeps every voxel holding
+        // a point within the radius (voxel_of floors in double too).
+        double r2 = 0;
+        if constexpr (InBall) {
+          float radius = ball->radius;
+          if (!clip(*b, lo, hi, radius)) continue;
+          const double r = static_cast<double>(radius) * (1.0 + 1e-6) + 1e-6;
+          r2 = r * r;
+        } else {
+          (void)ball;
+          if (!clip(*b, lo, hi)) continue;
+        }
+        if (b->indexed == 0 || (lo.array() > hi.array()).any()) continue;
+        for (int x = lo.x(); x <= hi.x(); ++x) {
+          double gx2 = 0;
+          if constexpr (InBall) {
+            const double x0 = static_cast<double>(base.x() + x) * s;
+            const double gx = std::max({0.0, x0 - ball->center.x(), ball->center.x() - (x0 + s)});
+            gx2 = gx * gx;
+            if (gx2 > r2) continue;
+          }
           for (int y = lo.y(); y <= hi.y(); ++y) {
+            int z0 = lo.z(), z1 = hi.z();
+            if constexpr (InBall) {
+              // The column (x, y) meets the ball over |z − c_z| ≤ √(r² − g²), g its horizontal distance to c.
+              const double y0 = static_cast<double>(base.y() + y) * s;
+              const double gy = std::max({0.0, y0 - ball->center.y(), ball->center.y() - (y0 + s)});
+              const double g2 = gx2 + gy * gy;
+              if (g2 > r2) continue;
+              const double hz = std::sqrt(r2 - g2), cz = ball->center.z();
+              z0 = std::max(z0, static_cast<int>(std::floor((cz - hz) * inv)) - base.z());
+              z1 = std::min(z1, static_cast<int>(std::floor((cz + hz) * inv)) - base.z());
+              if (z0 > z1) continue;
+            }
             const int v0 = (x * n + y) * n;
-            const auto [first, last] = b->run_range(v0 + lo.z(), v0 + hi.z());
+            const auto [first, last] = b->run_range(v0 + z0, v0 + z1);
             if (first < last && !run(*b, first, last)) return false;
           }
+        }
       }
   return true;
 }

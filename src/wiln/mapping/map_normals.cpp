@@ -17,15 +17,16 @@ std::int64_t mark_changed_neighbourhoods(LocalMap& map, std::span<const Eigen::V
   const float reach = static_cast<float>(options.max_distance);  // no r_k exceeds it
   std::int64_t marked = 0;
   for (const Eigen::Vector3f& x : changed) {
-    map.for_each_run(
-        map.voxel_of(x - Eigen::Vector3f::Constant(reach)), map.voxel_of(x + Eigen::Vector3f::Constant(reach)),
-        [&](Block& b, Eigen::Vector3i& lo, Eigen::Vector3i& hi) {
+    map.for_each_run_in_ball(
+        x, reach,
+        [&](Block& b, Eigen::Vector3i& lo, Eigen::Vector3i& hi, float& ball) {
           const float r = std::min(b.max_knn_radius, reach);
           if (b.indexed == 0 || b.box.exteriorDistance(x) > r) return false;
           // Only the voxels within this block's largest neighbourhood radius of x can hold an affected point.
           const Eigen::Vector3i base = b.index * n;
           lo = lo.cwiseMax(map.voxel_of(x - Eigen::Vector3f::Constant(r)) - base);
           hi = hi.cwiseMin(map.voxel_of(x + Eigen::Vector3f::Constant(r)) - base);
+          ball = r;
           return true;
         },
         [&](Block& b, std::uint32_t first, std::uint32_t last) {
