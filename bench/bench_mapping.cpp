@@ -9,7 +9,7 @@
 //   ./build/bench/bench_mapping --benchmark_filter=Forest      (≈ 5–10 min: world, scene, 300 m warm-up)
 //   ./build/bench/bench_mapping --benchmark_filter=Memory10km  (≈ 3 min of CPU; WILN_BENCH_MEM_STEP=4 halves it)
 // Environment: WILN_BENCH_WARMUP (m of warm-up, default 300), WILN_BENCH_ITERS (measured sweeps, default 200),
-// WILN_BENCH_THREADS, WILN_BENCH_KM (default 10), WILN_BENCH_MEM_STEP (m between sweeps, default 2), WILN_BENCH_AB
+// WILN_BENCH_RHO, WILN_BENCH_NORMALS_DELAY (mapping overrides), WILN_BENCH_THREADS, WILN_BENCH_KM (default 10), WILN_BENCH_MEM_STEP (m between sweeps, default 2), WILN_BENCH_AB
 // (1: alternate the current and the previous query paths sweep by sweep; old_* counters).
 #include <benchmark/benchmark.h>
 #include <tbb/global_control.h>
@@ -100,6 +100,8 @@ MappingConfig forest_config() {
   MappingConfig c;  // Table 1 defaults, background reference snapshots
   // WILN_BENCH_RHO: another ρ (the one-core profile's 0.2 m, for instance)
   if (const char* rho = std::getenv("WILN_BENCH_RHO")) c.min_distance_new_point = std::atof(rho);
+  // WILN_BENCH_NORMALS_DELAY: another normals.recompute_delay (0: every old point's normal at once)
+  if (const char* d = std::getenv("WILN_BENCH_NORMALS_DELAY")) c.surface_normals.recompute_delay = std::atoi(d);
   return c;
 }
 
@@ -155,6 +157,7 @@ class UpdateTally {
         {"normals", static_cast<double>(st.normals)},
         {"dirty", static_cast<double>(st.dirty)},
         {"normal_searches", static_cast<double>(st.normal_searches)},
+        {"normals_waiting", static_cast<double>(st.normals_waiting)},
         {"removed", static_cast<double>(st.removed)}};
     for (const auto& [name, value] : counts) sums_[name] += value;
     culled_ += static_cast<double>(st.dynamic.blocks_culled);

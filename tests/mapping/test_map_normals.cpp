@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numeric>
 #include <random>
 
 #include "synthetic_scans.hpp"
@@ -159,24 +160,48 @@ TEST(MapNormals, LinesAreDegenerateNotNaN) {
 
 // The incremental update (new points, and old points whose neighbourhood gained or lost a point) gives exactly
 // what a recomputation of every normal over the final map gives.
-TEST(MapNormals, IncrementalEqualsRecomputation) {
-  WILN_SEEDED_RNG();
-  MappingConfig cfg = normals_config();
-  cfg.dynamic_filter.enabled = true;  // removals change neighbourhoods too
-  Mapper mapper(cfg, std::make_shared<InMemoryCellStorage>(), MapMode::Teach);
+namespace {
+
+// Drives 12 scans through the yard (a box leaves at the 7th) into a mapper with the given recompute delay; returns
+// the normals computed per update and checks, after every update, that no new point waits and that every
+// pending old point was dirtied less than `delay` updates ago.
+struct YardDrive {
+  std::vector<std::int64_t> normals;
+  std::int64_t removed = 0, dirty = 0, waiting_max = 0;
+};
+YardDrive drive_yard(Mapper& mapper, std::mt19937_64 rng, int delay) {
+  YardDrive d;
   test::Scene scene = test::yard_scene();
   test::ScanOptions so;
   so.azimuth_step_deg = 0.6;
-  std::int64_t removed = 0, dirty = 0;
   for (int k = 0; k < 12; ++k) {
     if (k == 6) scene.boxes.erase(scene.boxes.begin() + 4);  // a box leaves: its points get removed
     const Isometry3 T = test::pose_xyz_yaw(-8.0 + 1.3 * k, 0.5 * std::sin(0.7 * k), 1.2, 0.1 * k);
     const auto st = mapper.update(test::scan_scene(scene, T, rng, so), T);
-    removed += st.removed;
-    dirty += st.dirty;
+    d.normals.push_back(st.normals);
+    d.removed += st.removed;
+    d.dirty += st.dirty;
+    d.waiting_max = std::max(d.waiting_max, st.normals_waiting);
+    const auto now = static_cast<std::uint8_t>(k + 1);
+    std::int64_t waiting = 0;
+    mapper.local_map_for_testing().for_each_cell([&](Cell& cell) {
+      for (const std::uint32_t bi : cell.occupied)
+        for (const MapPoint& m : cell.blocks[bi]->points) {
+          EXPECT_FALSE(m.flags & MapPoint::kNew) << "a new point without its normal after update " << k;
+          if (m.flags & MapPoint::kDirty) {
+            ++waiting;
+            EXPECT_LT(static_cast<std::uint8_t>(now - m.dirty_since), delay) << "update " << k;
+            EXPECT_LE(cell.blocks[bi]->normals_due, static_cast<std::uint64_t>(k + 1 + delay));
+          }
+        }
+    });
+    EXPECT_EQ(waiting, st.normals_waiting) << "update " << k;
   }
-  EXPECT_GT(dirty, 1000);
-  EXPECT_GT(removed, 0);
+  return d;
+}
+
+// Every normal of the local map against a recomputation from scratch (kd-tree over the whole map).
+void expect_equals_recomputation(const Mapper& mapper, const MappingConfig& cfg) {
   const PointCloud m = mapper.local_map_cloud();
   const auto& N = m.descriptor(descriptor::kNormals);
   const auto& V = m.descriptor(descriptor::kNormalValid);
@@ -204,4 +229,69 @@ TEST(MapNormals, IncrementalEqualsRecomputation) {
   }
   // Ties in the k-th distance or a planarity ratio at the threshold may differ by rounding: allow 0.05 %.
   EXPECT_LE(mismatches, m.size() / 2000) << mismatches << " of " << m.size();
+}
+
+}  // namespace
+
+TEST(MapNormals, IncrementalEqualsRecomputation) {
+  WILN_SEEDED_RNG();
+  MappingConfig cfg = normals_config();
+  cfg.dynamic_filter.enabled = true;  // removals change neighbourhoods too
+  cfg.surface_normals.recompute_delay = 0;
+  Mapper mapper(cfg, std::make_shared<InMemoryCellStorage>(), MapMode::Teach);
+  const YardDrive d = drive_yard(mapper, rng, 1);
+  EXPECT_GT(d.dirty, 1000);
+  EXPECT_GT(d.removed, 0);
+  EXPECT_EQ(d.waiting_max, 0);
+  expect_equals_recomputation(mapper, cfg);
+}
+
+// With a recompute delay, old points wait at most that many updates (checked after every update), a point
+// dirtied again meanwhile is computed once (fewer normals than with no delay on the same scans), a cell stored
+// while normals wait says so (its loader recomputes them), and flush() leaves every normal equal to a
+// recomputation from scratch.
+TEST(MapNormals, DelayedRecomputationIsBoundedAndComplete) {
+  WILN_SEEDED_RNG();
+  MappingConfig cfg = normals_config();
+  cfg.dynamic_filter.enabled = true;
+  cfg.surface_normals.recompute_delay = 0;
+  Mapper now_mapper(cfg, std::make_shared<InMemoryCellStorage>(), MapMode::Teach);
+  const YardDrive now = drive_yard(now_mapper, rng, 1);
+  cfg.surface_normals.recompute_delay = 3;
+  Mapper late_mapper(cfg, std::make_shared<InMemoryCellStorage>(), MapMode::Teach);
+  const YardDrive late = drive_yard(late_mapper, rng, 3);  // the same scans (the same generator state)
+  const auto total = [](const YardDrive& d) { return std::accumulate(d.normals.begin(), d.normals.end(), std::int64_t{0}); };
+  EXPECT_GT(late.waiting_max, 100);
+  EXPECT_LT(total(late), total(now)) << "a delay must save recomputations";
+
+  // A stored cell keeps the fact that normals wait.
+  LocalMap& map = late_mapper.local_map_for_testing();
+  std::int64_t stored_waiting = 0, loaded_waiting = 0;
+  map.for_each_cell([&](Cell& cell) {
+    std::int64_t w = 0;
+    for (const std::uint32_t bi : cell.occupied)
+      for (const MapPoint& m : cell.blocks[bi]->points) w += (m.flags & MapPoint::kDirty) != 0;
+    if (w == 0) return;
+    stored_waiting += w;
+    const auto loaded = LocalMap::cell_from_cloud(map.geometry(), cell.key, LocalMap::to_cloud(cell), 0.6f, 1.0f);
+    for (const std::uint32_t bi : loaded->occupied) {
+      std::int64_t lw = 0;
+      for (const MapPoint& m : loaded->blocks[bi]->points) lw += (m.flags & MapPoint::kDirty) != 0;
+      EXPECT_EQ(loaded->blocks[bi]->normals_pending(), lw > 0);
+      loaded_waiting += lw;
+    }
+  });
+  EXPECT_GT(stored_waiting, 0);
+  EXPECT_EQ(loaded_waiting, stored_waiting);
+
+  late_mapper.flush();
+  std::int64_t left = 0;
+  map.for_each_cell([&](Cell& cell) {
+    for (const std::uint32_t bi : cell.occupied) {
+      EXPECT_FALSE(cell.blocks[bi]->normals_pending());
+      for (const MapPoint& m : cell.blocks[bi]->points) left += (m.flags & (MapPoint::kNew | MapPoint::kDirty)) != 0;
+    }
+  });
+  EXPECT_EQ(left, 0);
+  expect_equals_recomputation(late_mapper, cfg);
 }

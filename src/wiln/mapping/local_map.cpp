@@ -64,6 +64,7 @@ void Block::rebuild(int n) {
   voxel_start.clear();
   box.setEmpty();
   max_knn_radius = 0.0f;
+  normals_waiting = 0;
   vlo.setConstant(n);
   vhi.setConstant(-1);
   int last = -1;
@@ -79,6 +80,7 @@ void Block::rebuild(int n) {
     }
     box.extend(p.position);
     max_knn_radius = std::max(max_knn_radius, p.knn_radius);
+    normals_waiting += (p.flags & MapPoint::kDirty) != 0;
   }
   voxel_start.push_back(static_cast<std::uint32_t>(points.size()));
   std::uint32_t rank = 0;
@@ -382,7 +384,9 @@ PointCloud LocalMap::to_cloud(const Cell& cell) {
       V(0, j) = p.normal_valid ? 1.0f : 0.0f;
       P(0, j) = p.probability_dynamic;
       O.col(j) = p.observation;
-      K(0, j) = p.knn_radius;
+      // A normal still pending (recompute_delay) is stored as such: a negative radius, so that whoever loads the
+      // cell recomputes it (a cell written by a checkpoint, or unloaded, before its normals were due).
+      K(0, j) = (p.flags & (MapPoint::kNew | MapPoint::kDirty)) ? -1.0f : p.knn_radius;
       ++j;
     }
   return out;
@@ -444,6 +448,7 @@ std::unique_ptr<Cell> LocalMap::cell_from_cloud(const GridGeometry& g_, const Ce
     const float kr = K ? (*K)(0, i) : -1.0f;
     // Unknown neighbourhood radius: the largest possible, so that any change nearby recomputes the normal.
     mp.knn_radius = std::isfinite(kr) && kr >= 0 ? std::min(kr, unknown_knn_radius) : unknown_knn_radius;
+    if (K && !(kr >= 0)) mp.flags |= MapPoint::kDirty;  // stored while its normal was pending (or unreadable)
     const Eigen::Vector3i b(floor_div(v.x(), n), floor_div(v.y(), n), floor_div(v.z(), n));
     const int lx = b.x() - key.i * m, ly = b.y() - key.j * m, lz = b.z() - key.k * m;
     const auto idx = static_cast<std::uint32_t>((lx * m + ly) * m + lz);
@@ -459,8 +464,11 @@ std::unique_ptr<Cell> LocalMap::cell_from_cloud(const GridGeometry& g_, const Ce
     slot->points.push_back(mp);
   }
   for (const std::uint32_t idx : cell->occupied) {
-    cell->blocks[idx]->indexed = 0;
-    cell->blocks[idx]->rebuild(n);
+    Block& b = *cell->blocks[idx];
+    b.indexed = 0;
+    b.rebuild(n);
+    for (const MapPoint& p : b.points)
+      if (p.flags & MapPoint::kDirty) b.normals_due = 0;  // at the next update
   }
   return cell;
 }

@@ -73,6 +73,9 @@ struct MapPoint {
   // Fewer than two other map points within 3ρ when the normal was computed (a snowflake, a stray return): the
   // dynamic filter treats its surface as unknown. Not stored in cells (recomputed with the normal).
   std::uint8_t isolated = 0;
+  // The mapper's update count (mod 256) when the point was marked kDirty: its normal is recomputed
+  // normals.recompute_delay updates later at the latest. Not stored (a stored pending point is marked instead).
+  std::uint8_t dirty_since = 0;
 };
 
 // Population count without a libgcc call (the default x86-64 target has no POPCNT instruction).
@@ -104,7 +107,12 @@ struct Block {
   Eigen::Vector3i vlo = Eigen::Vector3i::Constant(1), vhi = Eigen::Vector3i::Constant(0);
   float max_knn_radius = 0.0f;            // max knn_radius over the points
   bool modified = false;                  // in LocalMap's modified list
-  bool normals_pending = false;           // in the mapper's list of blocks with kNew / kDirty points
+  // The first map update (Mapper's count) at which one of its kNew / kDirty points is due for a normal;
+  // kNoNormalDue when it holds none. Blocks not due are not visited.
+  static constexpr std::uint64_t kNoNormalDue = ~std::uint64_t{0};
+  std::uint64_t normals_due = kNoNormalDue;
+  bool normals_pending() const { return normals_due != kNoNormalDue; }
+  std::uint32_t normals_waiting = 0;  // its kDirty points (counted by rebuild, marking and update_normals)
 
   // Points of local voxel `v` in the indexed part: [first, second).
   std::pair<std::uint32_t, std::uint32_t> voxel_range(int v) const {

@@ -12,7 +12,9 @@
 namespace wiln::mapping {
 
 std::int64_t mark_changed_neighbourhoods(LocalMap& map, std::span<const Eigen::Vector3f> changed,
-                                         const NormalOptions& options, std::vector<Block*>& pending) {
+                                         const NormalOptions& options, const Due& due) {
+  const auto since = static_cast<std::uint8_t>(due.now);
+  const std::uint64_t due_at = due.now + static_cast<std::uint64_t>(std::max(due.delay, 0));
   const int n = map.geometry().voxels_per_block;
   const float reach = static_cast<float>(options.max_distance);  // no r_k exceeds it
   std::int64_t marked = 0;
@@ -31,23 +33,41 @@ std::int64_t mark_changed_neighbourhoods(LocalMap& map, std::span<const Eigen::V
         },
         [&](Block& b, std::uint32_t first, std::uint32_t last) {
           bool any = false;
+          std::int64_t newly = 0;
           for (std::uint32_t i = first; i < last; ++i) {
             MapPoint& m = b.points[i];
             if (m.flags & (MapPoint::kNew | MapPoint::kDirty)) continue;
             if ((m.position - x).squaredNorm() <= m.knn_radius * m.knn_radius) {
               m.flags |= MapPoint::kDirty;
+              m.dirty_since = since;
               ++marked;
+              ++newly;
               any = true;
             }
           }
-          if (any && !b.normals_pending) {
-            b.normals_pending = true;
-            pending.push_back(&b);
-          }
+          if (any) b.normals_due = std::min(b.normals_due, due_at);
+          b.normals_waiting += static_cast<std::uint32_t>(newly);
           return true;
         });
   }
   return marked;
+}
+
+std::int64_t normals_waiting(const LocalMap& map) {
+  std::int64_t n = 0;
+  map.for_each_cell([&](const Cell& cell) {
+    for (const std::uint32_t bi : cell.occupied) n += cell.blocks[bi]->normals_waiting;
+  });
+  return n;
+}
+
+std::vector<Block*> pending_blocks(LocalMap& map, std::uint64_t now) {
+  std::vector<Block*> out;
+  map.for_each_cell([&](Cell& cell) {
+    for (const std::uint32_t bi : cell.occupied)
+      if (Block* b = cell.blocks[bi].get(); b->normals_due <= now) out.push_back(b);
+  });
+  return out;
 }
 
 namespace {
@@ -76,7 +96,7 @@ void set_normal(MapPoint& m, const Neighbours& nb, int k, float max_d, float iso
 }  // namespace
 
 NormalStats update_normals(LocalMap& map, std::span<Block* const> pending, const NormalOptions& options,
-                           float typical_spacing) {
+                           float typical_spacing, Due due) {
   const int k = options.knn;
   const float max_d = static_cast<float>(options.max_distance);
   // Expected k-th neighbour distance on a surface sampled every ρ: √(k/π)·ρ.
@@ -86,7 +106,7 @@ NormalStats update_normals(LocalMap& map, std::span<Block* const> pending, const
   const int n = g.voxels_per_block;
   const float s = static_cast<float>(g.voxel_size);
   const float batch_radius = 2.0f * s;  // neighbourhoods gathered per voxel up to this radius
-  auto flagged = [](const MapPoint& m) { return (m.flags & (MapPoint::kNew | MapPoint::kDirty)) != 0; };
+  auto flagged = [&](const MapPoint& m) { return due(m); };
   auto guess = [&](const MapPoint& m) {
     return (m.flags & MapPoint::kDirty) && m.knn_radius > 0 ? m.knn_radius * 1.05f + 1e-4f : first_guess;
   };
@@ -201,10 +221,20 @@ NormalStats update_normals(LocalMap& map, std::span<Block* const> pending, const
         set_normal(*m, nb, k, max_d, isolation2, options.min_planarity_ratio, sc.buffers, sc.st);
       }
       sc.sparse.clear();
-      b->normals_pending = false;
       float mx = 0;
-      for (std::uint32_t t = 0; t < b->indexed; ++t) mx = std::max(mx, b->points[t].knn_radius);
+      std::int64_t waiting = 0;
+      std::uint64_t next = Block::kNoNormalDue;
+      for (std::uint32_t t = 0; t < b->indexed; ++t) {
+        const MapPoint& m = b->points[t];
+        mx = std::max(mx, m.knn_radius);
+        if (m.flags & MapPoint::kDirty) {  // not due yet (due ones were just computed)
+          ++waiting;
+          next = std::min(next, due.now + static_cast<std::uint64_t>(std::max(due.delay - due.age(m), 1)));
+        }
+      }
       b->max_knn_radius = mx;
+      b->normals_due = next;
+      b->normals_waiting = static_cast<std::uint32_t>(waiting);
     }
   });
   NormalStats st;

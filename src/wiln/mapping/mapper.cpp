@@ -168,6 +168,7 @@ MapUpdateStats Mapper::update(const PointCloud& scan, const Isometry3& T, std::o
       return st;
     }
     st.updated = true;
+    ++updates_;
 
     // Input filters (robot body) and the sensor range r, in the sensor frame.
     PointCloud filtered(scan.points());
@@ -217,10 +218,7 @@ MapUpdateStats Mapper::update(const PointCloud& scan, const Isometry3& T, std::o
       mp.probability_dynamic = prior;
       mp.flags = MapPoint::kNew;
       Block& b = map_.append(mp);
-      if (!b.normals_pending) {
-        b.normals_pending = true;
-        pending_.push_back(&b);
-      }
+      b.normals_due = std::min(b.normals_due, updates_);
       changed_.push_back(x);
       ++st.inserted;
     }
@@ -228,10 +226,11 @@ MapUpdateStats Mapper::update(const PointCloud& scan, const Isometry3& T, std::o
     st.insert_ms = thread_cpu_ms() - ti;
 
     const double tn = thread_cpu_ms();
-    st.dirty = mark_changed_neighbourhoods(map_, changed_, config_.surface_normals, pending_);
-    const NormalStats ns =
-        update_normals(map_, pending_, config_.surface_normals, static_cast<float>(config_.min_distance_new_point));
-    pending_.clear();
+    const Due due{updates_, config_.surface_normals.recompute_delay};
+    st.dirty = mark_changed_neighbourhoods(map_, changed_, config_.surface_normals, due);
+    const NormalStats ns = update_normals(map_, pending_blocks(map_, updates_), config_.surface_normals,
+                                          static_cast<float>(config_.min_distance_new_point), due);
+    st.normals_waiting = normals_waiting(map_);
     st.normals = ns.computed;
     st.degenerate = ns.degenerate;
     st.normal_searches = ns.single_searches;
@@ -269,7 +268,16 @@ void Mapper::localize(const Isometry3& T) {
   if (first) builder_->wait_for(version_);
 }
 
+void Mapper::complete_normals() {
+  update_normals(map_, pending_blocks(map_, Block::kNoNormalDue - 1), config_.surface_normals,
+                 static_cast<float>(config_.min_distance_new_point), Due{updates_, 0});
+}
+
 void Mapper::flush() {
+  if (mode_ == MapMode::Teach) {
+    std::unique_lock lock(mutex_);
+    complete_normals();
+  }
   std::shared_lock lock(mutex_);
   voxels_.flush(map_);
 }

@@ -42,6 +42,7 @@ struct MapUpdateStats {
   std::int64_t degenerate = 0;       // of those, degenerate neighbourhoods
   std::int64_t dirty = 0;            // old points whose neighbourhood changed
   std::int64_t normal_searches = 0;  // normals needing a neighbour search of their own (sparse neighbourhoods)
+  std::int64_t normals_waiting = 0;  // old points dirtied, their normal due in a later update (recompute_delay)
   DynamicFilterStats dynamic;
   std::int64_t map_points = 0;       // local map after the update
   std::int64_t loaded_cells = 0;
@@ -82,7 +83,8 @@ class Mapper {
   // The first call loads the initial window and builds the first reference before returning.
   void localize(const Isometry3& T_map_sensor);
 
-  // Teach: writes every loaded cell that changed and waits for the storage (end of a teach). The map stays.
+  // Teach: completes every pending normal (recompute_delay), writes every loaded cell that changed and waits for
+  // the storage (end of a teach). The map stays.
   void flush();
   // Teach: starts writing the changed loaded cells in the background (crash safety during a long teach).
   void checkpoint();
@@ -107,6 +109,7 @@ class Mapper {
   void request_reference(const Eigen::Vector3d& center);
   void initial_load(const Eigen::Vector3d& sensor);
   void check_pose(const Isometry3& T) const;
+  void complete_normals();  // caller holds the lock exclusively
 
   MappingConfig config_;
   MapMode mode_;
@@ -124,7 +127,7 @@ class Mapper {
   bool have_update_ = false;
   Eigen::Vector3d last_update_position_ = Eigen::Vector3d::Zero();
   double last_update_stamp_ = 0;
-  std::vector<Block*> pending_;       // blocks with points waiting for a normal
+  std::uint64_t updates_ = 0;         // updates that entered the map (MapPoint::dirty_since counts them)
   std::vector<Eigen::Vector3f> changed_;  // positions inserted or removed in this update
 };
 

@@ -26,6 +26,11 @@ struct NormalOptions {
   // Neighbours farther than this are not part of a point's neighbourhood (a point with fewer than 3 within it
   // is degenerate). Bounds the work of the incremental update: see docs/mapping.md.
   double max_distance = 1.0;         // m
+  // An old point whose neighbourhood changed gets its new normal at most this many map updates later (new points
+  // get theirs at once): a point dirtied again meanwhile is recomputed once, not each time (far, sparse crowns
+  // churn: ≈ 2.1× fewer normals at 8). 0: every update. The default matches reference.rebuild_every: the ICP
+  // reference lags the map by up to as many updates anyway. flush() completes every pending normal.
+  int recompute_delay = 8;           // map updates
 };
 
 // Dynamic-point filter (report §3.3 post filter 2; ALGORITHMS.md §4; Pomerleau et al. 2014).
