@@ -258,7 +258,8 @@ TEST(MapNormals, DelayedRecomputationIsBoundedAndComplete) {
   Mapper now_mapper(cfg, std::make_shared<InMemoryCellStorage>(), MapMode::Teach);
   const YardDrive now = drive_yard(now_mapper, rng, 1);
   cfg.surface_normals.recompute_delay = 3;
-  Mapper late_mapper(cfg, std::make_shared<InMemoryCellStorage>(), MapMode::Teach);
+  auto late_storage = std::make_shared<InMemoryCellStorage>();
+  Mapper late_mapper(cfg, late_storage, MapMode::Teach);
   const YardDrive late = drive_yard(late_mapper, rng, 3);  // the same scans (the same generator state)
   const auto total = [](const YardDrive& d) { return std::accumulate(d.normals.begin(), d.normals.end(), std::int64_t{0}); };
   EXPECT_GT(late.waiting_max, 100);
@@ -284,7 +285,18 @@ TEST(MapNormals, DelayedRecomputationIsBoundedAndComplete) {
   EXPECT_GT(stored_waiting, 0);
   EXPECT_EQ(loaded_waiting, stored_waiting);
 
+  // A checkpoint while normals wait, then updates that change nothing but compute them: flush() must write
+  // those cells again, so that the store keeps no pending marker.
+  late_mapper.checkpoint();
+  late_mapper.sync();
+  for (int k = 0; k < 4; ++k) late_mapper.update(PointCloud(0), test::pose_xyz_yaw(7.6, 0.0, 1.2, 1.1));
   late_mapper.flush();
+  std::int64_t markers = 0;
+  for (const auto& [key, cloud] : late_storage->contents()) {
+    const auto& K = cloud.descriptor("normal_knn_radius");
+    for (Eigen::Index i = 0; i < cloud.size(); ++i) markers += !(K(0, i) >= 0);
+  }
+  EXPECT_EQ(markers, 0) << "stored cells still say normals wait";
   std::int64_t left = 0;
   map.for_each_cell([&](Cell& cell) {
     for (const std::uint32_t bi : cell.occupied) {

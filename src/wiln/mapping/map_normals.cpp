@@ -237,6 +237,9 @@ NormalStats update_normals(LocalMap& map, std::span<Block* const> pending, const
       b->normals_waiting = static_cast<std::uint32_t>(waiting);
     }
   });
+  // A computed normal changes its cell (checkpoints and unloads write changed cells): one bump per block, here,
+  // since blocks of one cell ran in parallel.
+  for (Block* b : pending) ++b->cell->version;
   NormalStats st;
   for (const Scratch& sc : scratch) {
     st.computed += sc.st.computed;
