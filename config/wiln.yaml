@@ -109,8 +109,9 @@ mapping:                           # §3.3–3.4: the map 𝒢𝒬 (docs/mapping
     knn: 15                        # n_n (Table 1), the point itself included
     min_planarity_ratio: 1.0e-4    # middle/largest eigenvalue below this: degenerate (flagged, never NaN)
     max_distance: 1.0              # m; farther points are not neighbours (bounds the incremental update)
-    recompute_delay: 8             # map updates an old point's normal may lag a change of its neighbourhood
-                                   # (new points: at once; 0: every update; docs/mapping.md "Incremental normals")
+    recompute_delay: 0             # map updates an old point's normal may lag a change of its neighbourhood (new
+                                   # points: at once). 8: map update 0.75x, but ~1.5x the static points removed
+                                   # (docs/mapping.md "Incremental normals")
   dynamic_filter:                  # post filter 2 (ALGORITHMS.md §4; Pomerleau et al. 2014)
     enabled: true
     tau_d: 0.8                     # τ_d (Table 1): points more likely dynamic than this are removed

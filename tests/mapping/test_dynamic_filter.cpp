@@ -224,12 +224,16 @@ TEST(DynamicFilter, CullingIsExact) {
 
 // A robot drives a slow loop through a static yard (2 cm range noise, like the RS-32's). With ε_D matched to that
 // noise (0.03 m: the difference of two noisy ranges has σ = 2.8 cm), at least 99 % of the points inserted over 50
-// scans stay; with the ALGORITHMS.md default ε_D = 0.01 (a sensor twice as precise) at least 98 %.
+// scans stay (measured 99.35–99.43 %); with the ALGORITHMS.md default ε_D = 0.01 (a sensor twice as precise) at
+// least 98 % (98.82–98.95 %). With the normals' recompute delay at 8 the filter sees older normals and removes
+// more: at least 98.5 % at ε_D = 0.03 (measured 99.00–99.08 %, i.e. ≈ 1.5× the removals).
 TEST(DynamicFilter, StaticSceneScannedFiftyTimesKeepsItsPoints) {
   WILN_SEEDED_RNG();
-  for (const double eps_d : {0.03, 0.01}) {
+  const std::pair<double, int> cases[] = {{0.03, 0}, {0.01, 0}, {0.03, 8}};
+  for (const auto& [eps_d, delay] : cases) {
     MappingConfig cfg = dyn_config();
     cfg.dynamic_filter.eps_d = eps_d;
+    cfg.surface_normals.recompute_delay = delay;
     Mapper mapper(cfg, std::make_shared<InMemoryCellStorage>(), MapMode::Teach);
     const test::Scene scene = test::yard_scene();
     std::int64_t inserted = 0, removed = 0;
@@ -242,8 +246,9 @@ TEST(DynamicFilter, StaticSceneScannedFiftyTimesKeepsItsPoints) {
       removed += st.removed;
     }
     const double kept = 1.0 - static_cast<double>(removed) / static_cast<double>(inserted);
-    RecordProperty("kept_ratio_eps_d_" + std::to_string(eps_d), std::to_string(kept));
-    EXPECT_GE(kept, eps_d >= 0.03 ? 0.99 : 0.98) << "ε_D " << eps_d << ": " << removed << " of " << inserted << " removed";
+    RecordProperty("kept_ratio_eps_d_" + std::to_string(eps_d) + "_delay_" + std::to_string(delay), std::to_string(kept));
+    EXPECT_GE(kept, delay > 0 ? 0.985 : (eps_d >= 0.03 ? 0.99 : 0.98))
+        << "ε_D " << eps_d << ", recompute delay " << delay << ": " << removed << " of " << inserted << " removed";
   }
 }
 

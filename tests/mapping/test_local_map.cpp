@@ -282,3 +282,45 @@ TEST(LocalMap, AnyOccupiedMatchesBruteForce) {
     }
   }
 }
+
+// The column bitmap: for_each_column lists exactly the occupied (x, y) columns of a range, in order, across the
+// bitmap's 64-bit words (n = 10: 100 columns in two words), and stops when told to.
+TEST(LocalMap, ColumnBitmapMatchesBruteForce) {
+  WILN_SEEDED_RNG();
+  for (const int n : {10, 12}) {
+    const int voxels = n * n * n;
+    std::uniform_int_distribution<int> voxel(0, voxels - 1), coord(0, n - 1), count(1, 80);
+    for (int round = 0; round < 20; ++round) {
+      Block b;
+      std::vector<bool> column(static_cast<std::size_t>(n * n), false);
+      const int points = count(rng);
+      for (int i = 0; i < points; ++i) {
+        MapPoint p;
+        p.voxel = static_cast<std::uint16_t>(voxel(rng));
+        column[static_cast<std::size_t>(p.voxel / n)] = true;
+        b.points.push_back(p);
+      }
+      b.rebuild(n);
+      for (int q = 0; q < 500; ++q) {
+        const int x = coord(rng), ya = coord(rng), yb = coord(rng);
+        const int y0 = std::min(ya, yb), y1 = std::max(ya, yb);
+        std::vector<int> expected, got;
+        for (int y = y0; y <= y1; ++y)
+          if (column[static_cast<std::size_t>(x * n + y)]) expected.push_back(y);
+        ASSERT_TRUE(b.for_each_column(x, y0, y1, n, [&](int y) {
+          got.push_back(y);
+          return true;
+        }));
+        ASSERT_EQ(got, expected) << "n " << n << " x " << x << " y " << y0 << " … " << y1;
+        if (!expected.empty()) {  // stops at the first when told to
+          got.clear();
+          ASSERT_FALSE(b.for_each_column(x, y0, y1, n, [&](int y) {
+            got.push_back(y);
+            return false;
+          }));
+          ASSERT_EQ(got, std::vector<int>{expected.front()});
+        }
+      }
+    }
+  }
+}

@@ -60,6 +60,7 @@ void Block::rebuild(int n) {
   const int voxels = n * n * n;
   const std::size_t words = static_cast<std::size_t>((voxels + 63) / 64);
   occupancy.assign(words, 0);
+  columns.assign(static_cast<std::size_t>((n * n + 63) / 64), 0);
   word_rank.assign(words, 0);
   voxel_start.clear();
   box.setEmpty();
@@ -73,6 +74,7 @@ void Block::rebuild(int n) {
     if (p.voxel != last) {
       last = p.voxel;
       occupancy[static_cast<std::size_t>(last >> 6)] |= std::uint64_t{1} << (last & 63);
+      columns[static_cast<std::size_t>((last / n) >> 6)] |= std::uint64_t{1} << ((last / n) & 63);
       voxel_start.push_back(i);
       const Eigen::Vector3i l(last / (n * n), (last / n) % n, last % n);
       vlo = vlo.cwiseMin(l);

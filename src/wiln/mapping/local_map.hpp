@@ -88,8 +88,9 @@ inline std::uint32_t popcount64(std::uint64_t x) {
 
 namespace detail {
 // Measurement only (bench_mapping with WILN_BENCH_AB=1 alternates it sweep by sweep): true selects the query code
-// as it was before the occupancy early-out of Block::run_range and the own-voxel-first ρ check, so that old and
-// new are compared on the same sweeps of the same run. Same results either way; set it only between updates.
+// as it was before the occupancy early-out of Block::run_range, the own-voxel-first ρ check and the column-bitmap
+// walk, so that old and new are compared on the same sweeps of the same run. Same results either way; set it only
+// between updates.
 inline bool legacy_paths = false;
 }  // namespace detail
 
@@ -101,6 +102,7 @@ struct Block {
   std::vector<std::uint64_t> occupancy;   // one bit per voxel
   std::vector<std::uint32_t> word_rank;   // occupied voxels before each occupancy word
   std::vector<std::uint32_t> voxel_start; // first point of each occupied voxel (rank order), plus the end
+  std::vector<std::uint64_t> columns;     // one bit per (x, y) voxel column holding points (bit x·n + y)
   Eigen::AlignedBox3f box;                // of the points (empty when none)
   // Local voxel bounds of the indexed points per axis (vlo > vhi when none): queries clip their voxel ranges
   // to them, so a thin surface (ground, a trunk) costs the voxels it occupies, not the block's.
@@ -139,6 +141,24 @@ struct Block {
       return word_rank[w] + popcount64(bits);
     };
     return {voxel_start[rank_before(v0)], voxel_start[rank_before(v1 + 1)]};
+  }
+  // Calls f(y) for each y in [y0, y1] whose column (x, y) holds points, in increasing y, until f returns false
+  // (then returns false). Queries walk columns: in sparse places most of a query box is empty columns, which this
+  // skips by bit scanning.
+  template <class F>
+  bool for_each_column(int x, int y0, int y1, int n, F&& f) const {
+    const int c0 = x * n + y0, c1 = x * n + y1;
+    for (int w = c0 >> 6; w <= (c1 >> 6); ++w) {
+      std::uint64_t bits = columns[static_cast<std::size_t>(w)];
+      if (w == (c0 >> 6)) bits &= ~std::uint64_t{0} << (c0 & 63);
+      if (w == (c1 >> 6)) bits &= ~std::uint64_t{0} >> (63 - (c1 & 63));
+      while (bits) {
+        const int c = (w << 6) + __builtin_ctzll(bits);
+        bits &= bits - 1;
+        if (!f(c - x * n)) return false;
+      }
+    }
+    return true;
   }
   // Whether a voxel among v0 … v1 (0 ≤ v0 ≤ v1 < voxels, v1 − v0 < 64) holds points.
   bool any_occupied(int v0, int v1) const {
@@ -368,22 +388,29 @@ bool LocalMap::walk_runs(Self& self, const Eigen::Vector3i& vmin, const Eigen::V
             gx2 = gx * gx;
             if (gx2 > r2) continue;
           }
-          for (int y = lo.y(); y <= hi.y(); ++y) {
+          // One column (x, y): false ends the walk.
+          auto column = [&](int y) {
             int z0 = lo.z(), z1 = hi.z();
             if constexpr (InBall) {
-              // The column (x, y) meets the ball over |z − c_z| ≤ √(r² − g²), g its horizontal distance to c.
+              // The column meets the ball over |z − c_z| ≤ √(r² − g²), g its horizontal distance to c.
               const double y0 = static_cast<double>(base.y() + y) * s;
               const double gy = std::max({0.0, y0 - ball->center.y(), ball->center.y() - (y0 + s)});
               const double g2 = gx2 + gy * gy;
-              if (g2 > r2) continue;
+              if (g2 > r2) return true;
               const double hz = std::sqrt(r2 - g2), cz = ball->center.z();
               z0 = std::max(z0, static_cast<int>(std::floor((cz - hz) * inv)) - base.z());
               z1 = std::min(z1, static_cast<int>(std::floor((cz + hz) * inv)) - base.z());
-              if (z0 > z1) continue;
+              if (z0 > z1) return true;
             }
             const int v0 = (x * n + y) * n;
             const auto [first, last] = b->run_range(v0 + z0, v0 + z1);
-            if (first < last && !run(*b, first, last)) return false;
+            return !(first < last) || run(*b, first, last);
+          };
+          if (detail::legacy_paths) {
+            for (int y = lo.y(); y <= hi.y(); ++y)
+              if (!column(y)) return false;
+          } else if (!b->for_each_column(x, lo.y(), hi.y(), n, column)) {
+            return false;
           }
         }
       }

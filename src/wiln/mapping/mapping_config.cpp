@@ -42,7 +42,7 @@ MappingConfig read_mapping_config(config::Section s) {
     c.surface_normals.knn = n.integer("knn", 15, 3, 200);
     c.surface_normals.min_planarity_ratio = n.number("min_planarity_ratio", 1e-4, 0.0, 1.0);
     c.surface_normals.max_distance = n.number("max_distance", 1.0, 1e-3, 100.0);
-    c.surface_normals.recompute_delay = n.integer("recompute_delay", 8, 0, 64);
+    c.surface_normals.recompute_delay = n.integer("recompute_delay", 0, 0, 64);
     n.finish();
   }
   {

@@ -28,9 +28,10 @@ struct NormalOptions {
   double max_distance = 1.0;         // m
   // An old point whose neighbourhood changed gets its new normal at most this many map updates later (new points
   // get theirs at once): a point dirtied again meanwhile is recomputed once, not each time (far, sparse crowns
-  // churn: ≈ 2.1× fewer normals at 8). 0: every update. The default matches reference.rebuild_every: the ICP
-  // reference lags the map by up to as many updates anyway. flush() completes every pending normal.
-  int recompute_delay = 8;           // map updates
+  // churn: 2.4× fewer normals at 8, the map update 0.75× as long). 0 (default): every update. Measured price of 8:
+  // the dynamic filter, seeing older normals, removes ≈ 1.5× as many points of a static scene (docs/mapping.md).
+  // flush() completes every pending normal.
+  int recompute_delay = 0;           // map updates
 };
 
 // Dynamic-point filter (report §3.3 post filter 2; ALGORITHMS.md §4; Pomerleau et al. 2014).
