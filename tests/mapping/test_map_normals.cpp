@@ -227,8 +227,10 @@ void expect_equals_recomputation(const Mapper& mapper, const MappingConfig& cfg)
     }
     mismatches += !same;
   }
-  // Ties in the k-th distance or a planarity ratio at the threshold may differ by rounding: allow 0.05 %.
-  EXPECT_LE(mismatches, m.size() / 2000) << mismatches << " of " << m.size();
+  // Ties at the k-th distance (another, equally near neighbour set) may give another normal: measured 0–1 per run
+  // over 120 runs. (Before the dirty marking's radius slack, a removed k-th neighbour at exactly r_k could leave a
+  // point stale: 36 of 62 395 with seed 6087575653211605808, hidden by a 0.05 % allowance.)
+  EXPECT_LE(mismatches, 3) << mismatches << " of " << m.size();
 }
 
 }  // namespace

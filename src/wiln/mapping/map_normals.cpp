@@ -11,6 +11,10 @@
 
 namespace wiln::mapping {
 
+namespace {
+constexpr float kRadiusSlack = 1.0001f;
+}  // namespace
+
 std::int64_t mark_changed_neighbourhoods(LocalMap& map, std::span<const Eigen::Vector3f> changed,
                                          const NormalOptions& options, const Due& due) {
   const auto since = static_cast<std::uint8_t>(due.now);
@@ -20,9 +24,11 @@ std::int64_t mark_changed_neighbourhoods(LocalMap& map, std::span<const Eigen::V
   std::int64_t marked = 0;
   for (const Eigen::Vector3f& x : changed) {
     map.for_each_run_in_ball(
-        x, reach,
+        x, reach * kRadiusSlack,
         [&](Block& b, Eigen::Vector3i& lo, Eigen::Vector3i& hi, float& ball) {
-          const float r = std::min(b.max_knn_radius, reach);
+          // r_k is √ of the k-th squared distance, rounded: widened by kRadiusSlack so that removing the k-th
+          // neighbour itself (at exactly r_k) still marks the point. Marking one too many only recomputes it.
+          const float r = std::min(b.max_knn_radius, reach) * kRadiusSlack;
           if (b.indexed == 0 || b.box.exteriorDistance(x) > r) return false;
           // Only the voxels within this block's largest neighbourhood radius of x can hold an affected point.
           const Eigen::Vector3i base = b.index * n;
@@ -37,7 +43,8 @@ std::int64_t mark_changed_neighbourhoods(LocalMap& map, std::span<const Eigen::V
           for (std::uint32_t i = first; i < last; ++i) {
             MapPoint& m = b.points[i];
             if (m.flags & (MapPoint::kNew | MapPoint::kDirty)) continue;
-            if ((m.position - x).squaredNorm() <= m.knn_radius * m.knn_radius) {
+            const float rk = m.knn_radius * kRadiusSlack;
+            if ((m.position - x).squaredNorm() <= rk * rk) {
               m.flags |= MapPoint::kDirty;
               m.dirty_since = since;
               ++marked;
