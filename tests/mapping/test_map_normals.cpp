@@ -167,7 +167,7 @@ namespace {
 // pending old point was dirtied less than `delay` updates ago.
 struct YardDrive {
   std::vector<std::int64_t> normals;
-  std::int64_t removed = 0, dirty = 0, waiting_max = 0;
+  std::int64_t removed = 0, dirty = 0, waiting_max = 0, waiting_last = 0;
 };
 YardDrive drive_yard(Mapper& mapper, std::mt19937_64 rng, int delay) {
   YardDrive d;
@@ -196,6 +196,7 @@ YardDrive drive_yard(Mapper& mapper, std::mt19937_64 rng, int delay) {
         }
     });
     EXPECT_EQ(waiting, st.normals_waiting) << "update " << k;
+    d.waiting_last = st.normals_waiting;
   }
   return d;
 }
@@ -258,14 +259,16 @@ TEST(MapNormals, DelayedRecomputationIsBoundedAndComplete) {
   cfg.dynamic_filter.enabled = true;
   cfg.surface_normals.recompute_delay = 0;
   Mapper now_mapper(cfg, std::make_shared<InMemoryCellStorage>(), MapMode::Teach);
-  const YardDrive now = drive_yard(now_mapper, rng, 1);
+  const YardDrive now = drive_yard(now_mapper, rng, 1);  // (a delay of 0 checks as "waits less than 1")
   cfg.surface_normals.recompute_delay = 3;
   auto late_storage = std::make_shared<InMemoryCellStorage>();
   Mapper late_mapper(cfg, late_storage, MapMode::Teach);
   const YardDrive late = drive_yard(late_mapper, rng, 3);  // the same scans (the same generator state)
   const auto total = [](const YardDrive& d) { return std::accumulate(d.normals.begin(), d.normals.end(), std::int64_t{0}); };
   EXPECT_GT(late.waiting_max, 100);
-  EXPECT_LT(total(late), total(now)) << "a delay must save recomputations";
+  // Computed during the drive plus still waiting (flush computes those): fewer than without the delay, so points
+  // dirtied more than once meanwhile were computed once. (The maps differ a little: the filter saw other normals.)
+  EXPECT_LT(total(late) + late.waiting_last, total(now)) << "a delay must save recomputations";
 
   // A stored cell keeps the fact that normals wait.
   LocalMap& map = late_mapper.local_map_for_testing();
@@ -287,11 +290,10 @@ TEST(MapNormals, DelayedRecomputationIsBoundedAndComplete) {
   EXPECT_GT(stored_waiting, 0);
   EXPECT_EQ(loaded_waiting, stored_waiting);
 
-  // A checkpoint while normals wait, then updates that change nothing but compute them: flush() must write
-  // those cells again, so that the store keeps no pending marker.
+  // A checkpoint while normals wait, then flush(): it must complete them and write those cells again, so that
+  // the store keeps no pending marker.
   late_mapper.checkpoint();
   late_mapper.sync();
-  for (int k = 0; k < 4; ++k) late_mapper.update(PointCloud(0), test::pose_xyz_yaw(7.6, 0.0, 1.2, 1.1));
   late_mapper.flush();
   std::int64_t markers = 0;
   for (const auto& [key, cloud] : late_storage->contents()) {
@@ -308,4 +310,31 @@ TEST(MapNormals, DelayedRecomputationIsBoundedAndComplete) {
   });
   EXPECT_EQ(left, 0);
   expect_equals_recomputation(late_mapper, cfg);
+}
+
+// Cells that leave RAM while normals wait (a small window that moves along the drive) are completed first, with
+// their neighbours still loaded: the finished store holds no pending marker.
+TEST(MapNormals, DelayedNormalsAreCompleteWhenCellsLeave) {
+  WILN_SEEDED_RNG();
+  MappingConfig cfg = normals_config();
+  cfg.dynamic_filter.enabled = true;
+  cfg.surface_normals.recompute_delay = 3;
+  cfg.cell_size = 4.0;
+  cfg.sensor_range = 6.0;
+  cfg.buffer_cells = 0;
+  cfg.rewindow_cells = 1;
+  auto storage = std::make_shared<InMemoryCellStorage>();
+  Mapper mapper(cfg, storage, MapMode::Teach);
+  const YardDrive d = drive_yard(mapper, rng, 3);
+  EXPECT_GT(d.waiting_max, 100);
+  EXPECT_GT(mapper.voxel_stats().cells_unloaded, 0);
+  mapper.flush();
+  std::int64_t markers = 0, stored = 0;
+  for (const auto& [key, cloud] : storage->contents()) {
+    const auto& K = cloud.descriptor("normal_knn_radius");
+    for (Eigen::Index i = 0; i < cloud.size(); ++i) markers += !(K(0, i) >= 0);
+    stored += cloud.size();
+  }
+  EXPECT_GT(stored, 2000);
+  EXPECT_EQ(markers, 0) << "cells left RAM with normals still pending";
 }

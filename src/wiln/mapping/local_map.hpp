@@ -330,8 +330,16 @@ class LocalMap {
     Eigen::Vector3f center;
     float radius;
   };
-  Eigen::Vector3i ball_voxel_min(const Ball& b) const { return voxel_of(b.center - Eigen::Vector3f::Constant(b.radius)); }
-  Eigen::Vector3i ball_voxel_max(const Ball& b) const { return voxel_of(b.center + Eigen::Vector3f::Constant(b.radius)); }
+  // The ball's voxel bounds, widened past float rounding of c ± r (a few ulps of |c| and r).
+  static float ball_margin(const Ball& b) {
+    return b.radius * 1e-5f + b.center.cwiseAbs().maxCoeff() * 5e-7f + 1e-6f;
+  }
+  Eigen::Vector3i ball_voxel_min(const Ball& b) const {
+    return voxel_of(b.center - Eigen::Vector3f::Constant(b.radius + ball_margin(b)));
+  }
+  Eigen::Vector3i ball_voxel_max(const Ball& b) const {
+    return voxel_of(b.center + Eigen::Vector3f::Constant(b.radius + ball_margin(b)));
+  }
   template <bool InBall, class Self, class Clip, class Run>
   static bool walk_runs(Self& self, const Eigen::Vector3i& vmin, const Eigen::Vector3i& vmax, const Ball* ball,
                         Clip& clip, Run& run);

@@ -52,7 +52,10 @@ std::int64_t mark_changed_neighbourhoods(LocalMap& map, std::span<const Eigen::V
               any = true;
             }
           }
-          if (any) b.normals_due = std::min(b.normals_due, due_at);
+          if (any) {
+            b.normals_due = std::min(b.normals_due, due_at);
+            ++b.cell->version;  // its stored copy (if any) now holds a stale normal: write it again
+          }
           b.normals_waiting += static_cast<std::uint32_t>(newly);
           return true;
         });

@@ -105,7 +105,19 @@ void Mapper::maybe_request_reference(const Eigen::Vector3d& sensor, bool cells_c
 
 void Mapper::follow(const Eigen::Vector3d& sensor, MapUpdateStats* st) {
   const auto before = voxels_.stats();
-  const bool rewindowed = voxels_.move_to(sensor, map_);
+  // Teach: a cell leaves RAM with its normals complete (recompute_delay), while its neighbours are still loaded.
+  const auto complete_leaving = [&](const std::vector<CellKey>& keys) {
+    std::vector<Block*> blocks;
+    for (const CellKey& key : keys)
+      if (Cell* c = map_.find_cell(key))
+        for (const std::uint32_t bi : c->occupied)
+          if (Block* b = c->blocks[bi].get(); b->normals_pending()) blocks.push_back(b);
+    if (!blocks.empty())
+      update_normals(map_, blocks, config_.surface_normals, static_cast<float>(config_.min_distance_new_point),
+                     Due{updates_, 0});
+  };
+  const bool rewindowed = mode_ == MapMode::Teach ? voxels_.move_to(sensor, map_, complete_leaving)
+                                                  : voxels_.move_to(sensor, map_);
   const auto after = voxels_.stats();
   if (after.cells_loaded != before.cells_loaded || after.cells_unloaded != before.cells_unloaded) ++version_;
   if (st) {

@@ -305,7 +305,8 @@ void VoxelManager::merge_stored_versions(const LocalMap& map) {
   checkpointed_.clear();
 }
 
-bool VoxelManager::move_to(const Eigen::Vector3d& sensor, LocalMap& map) {
+bool VoxelManager::move_to(const Eigen::Vector3d& sensor, LocalMap& map,
+                           const std::function<void(const std::vector<CellKey>&)>& before_unload) {
   rethrow_if_failed();
   merge_stored_versions(map);
   attach_loaded(map);
@@ -314,6 +315,12 @@ bool VoxelManager::move_to(const Eigen::Vector3d& sensor, LocalMap& map) {
   ++stats_.rewindows;
   const CellRange r = window_.range();
 
+  if (before_unload) {
+    std::vector<CellKey> leaving;
+    for (const CellKey& key : map.cell_keys())
+      if (!r.contains(key)) leaving.push_back(key);
+    if (!leaving.empty()) before_unload(leaving);
+  }
   Job write, drop;
   write.kind = Job::Kind::Write;
   drop.kind = Job::Kind::Drop;

@@ -71,8 +71,11 @@ class VoxelManager {
 
   // Follows the sensor (map frame). When the window changes: detaches the map's cells outside it (teach: queued
   // for writing) and queues reads of the stored cells entering it. Also attaches finished reads. The caller
-  // holds the map exclusively. Returns true when the window changed.
-  bool move_to(const Eigen::Vector3d& sensor, LocalMap& map);
+  // holds the map exclusively. Returns true when the window changed. `before_unload` (optional) gets the keys of
+  // the cells about to leave while they and their neighbours are all still in the map (the mapper completes
+  // their pending normals there).
+  bool move_to(const Eigen::Vector3d& sensor, LocalMap& map,
+               const std::function<void(const std::vector<CellKey>&)>& before_unload = {});
   // Attaches the cells the worker has read (still in the window and not in the map). Returns how many.
   int attach_loaded(LocalMap& map);
   // Waits until every stored cell intersecting `box` (map frame) is in the map (the mapper calls this before
