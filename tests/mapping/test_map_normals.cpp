@@ -234,13 +234,19 @@ void expect_equals_recomputation(const Mapper& mapper, const MappingConfig& cfg)
   EXPECT_LE(mismatches, 3) << mismatches << " of " << m.size();
 }
 
+// The yard drives' mapper: the dynamic filter on (removals change neighbourhoods too) and a recompute delay.
+MappingConfig delayed_config(int delay) {
+  MappingConfig c = normals_config();
+  c.dynamic_filter.enabled = true;
+  c.surface_normals.recompute_delay = delay;
+  return c;
+}
+
 }  // namespace
 
 TEST(MapNormals, IncrementalEqualsRecomputation) {
   WILN_SEEDED_RNG();
-  MappingConfig cfg = normals_config();
-  cfg.dynamic_filter.enabled = true;  // removals change neighbourhoods too
-  cfg.surface_normals.recompute_delay = 0;
+  const MappingConfig cfg = delayed_config(0);
   Mapper mapper(cfg, std::make_shared<InMemoryCellStorage>(), MapMode::Teach);
   const YardDrive d = drive_yard(mapper, rng, 1);
   EXPECT_GT(d.dirty, 1000);
@@ -255,12 +261,9 @@ TEST(MapNormals, IncrementalEqualsRecomputation) {
 // recomputation from scratch.
 TEST(MapNormals, DelayedRecomputationIsBoundedAndComplete) {
   WILN_SEEDED_RNG();
-  MappingConfig cfg = normals_config();
-  cfg.dynamic_filter.enabled = true;
-  cfg.surface_normals.recompute_delay = 0;
-  Mapper now_mapper(cfg, std::make_shared<InMemoryCellStorage>(), MapMode::Teach);
+  Mapper now_mapper(delayed_config(0), std::make_shared<InMemoryCellStorage>(), MapMode::Teach);
   const YardDrive now = drive_yard(now_mapper, rng, 1);  // (a delay of 0 checks as "waits less than 1")
-  cfg.surface_normals.recompute_delay = 3;
+  const MappingConfig cfg = delayed_config(3);
   auto late_storage = std::make_shared<InMemoryCellStorage>();
   Mapper late_mapper(cfg, late_storage, MapMode::Teach);
   const YardDrive late = drive_yard(late_mapper, rng, 3);  // the same scans (the same generator state)
@@ -316,9 +319,7 @@ TEST(MapNormals, DelayedRecomputationIsBoundedAndComplete) {
 // their neighbours still loaded: the finished store holds no pending marker.
 TEST(MapNormals, DelayedNormalsAreCompleteWhenCellsLeave) {
   WILN_SEEDED_RNG();
-  MappingConfig cfg = normals_config();
-  cfg.dynamic_filter.enabled = true;
-  cfg.surface_normals.recompute_delay = 3;
+  MappingConfig cfg = delayed_config(3);
   cfg.cell_size = 4.0;
   cfg.sensor_range = 6.0;
   cfg.buffer_cells = 0;

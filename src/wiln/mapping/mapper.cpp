@@ -106,16 +106,7 @@ void Mapper::maybe_request_reference(const Eigen::Vector3d& sensor, bool cells_c
 void Mapper::follow(const Eigen::Vector3d& sensor, MapUpdateStats* st) {
   const auto before = voxels_.stats();
   // Teach: a cell leaves RAM with its normals complete (recompute_delay), while its neighbours are still loaded.
-  const auto complete_leaving = [&](const std::vector<CellKey>& keys) {
-    std::vector<Block*> blocks;
-    for (const CellKey& key : keys)
-      if (Cell* c = map_.find_cell(key))
-        for (const std::uint32_t bi : c->occupied)
-          if (Block* b = c->blocks[bi].get(); b->normals_pending()) blocks.push_back(b);
-    if (!blocks.empty())
-      update_normals(map_, blocks, config_.surface_normals, static_cast<float>(config_.min_distance_new_point),
-                     Due{updates_, 0});
-  };
+  const auto complete_leaving = [&](const std::vector<CellKey>& keys) { complete_normals(&keys); };
   const bool rewindowed = mode_ == MapMode::Teach ? voxels_.move_to(sensor, map_, complete_leaving)
                                                   : voxels_.move_to(sensor, map_);
   const auto after = voxels_.stats();
@@ -242,7 +233,7 @@ MapUpdateStats Mapper::update(const PointCloud& scan, const Isometry3& T, std::o
     st.dirty = mark_changed_neighbourhoods(map_, changed_, config_.surface_normals, due);
     const NormalStats ns = update_normals(map_, pending_blocks(map_, updates_), config_.surface_normals,
                                           static_cast<float>(config_.min_distance_new_point), due);
-    st.normals_waiting = normals_waiting(map_);
+    if (due.delay > 0) st.normals_waiting = normals_waiting(map_);  // none can wait at delay 0
     st.normals = ns.computed;
     st.degenerate = ns.degenerate;
     st.normal_searches = ns.single_searches;
@@ -280,9 +271,19 @@ void Mapper::localize(const Isometry3& T) {
   if (first) builder_->wait_for(version_);
 }
 
-void Mapper::complete_normals() {
-  update_normals(map_, pending_blocks(map_, Block::kNoNormalDue - 1), config_.surface_normals,
-                 static_cast<float>(config_.min_distance_new_point), Due{updates_, 0});
+void Mapper::complete_normals(const std::vector<CellKey>* cells) {
+  std::vector<Block*> blocks;
+  if (!cells) {
+    blocks = pending_blocks(map_, Block::kNoNormalDue - 1);
+  } else {
+    for (const CellKey& key : *cells)
+      if (Cell* c = map_.find_cell(key))
+        for (const std::uint32_t bi : c->occupied)
+          if (Block* b = c->blocks[bi].get(); b->normals_pending()) blocks.push_back(b);
+  }
+  if (!blocks.empty())
+    update_normals(map_, blocks, config_.surface_normals, static_cast<float>(config_.min_distance_new_point),
+                   Due{updates_, 0});
 }
 
 void Mapper::flush() {

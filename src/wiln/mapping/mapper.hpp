@@ -109,7 +109,9 @@ class Mapper {
   void request_reference(const Eigen::Vector3d& center);
   void initial_load(const Eigen::Vector3d& sensor);
   void check_pose(const Isometry3& T) const;
-  void complete_normals();  // caller holds the lock exclusively
+  // Computes every pending normal (recompute_delay) of the given cells, or of the whole map; caller holds the lock
+  // exclusively.
+  void complete_normals(const std::vector<CellKey>* cells = nullptr);
 
   MappingConfig config_;
   MapMode mode_;
