@@ -9,6 +9,7 @@
 // ICP against the local map first (mapping::build_map_offline). The poses as inserted are stored with the map
 // as trajectory "scans".
 #include <algorithm>
+#include <cctype>
 #include <cinttypes>
 #include <cmath>
 #include <cstdio>
@@ -67,12 +68,18 @@ std::vector<ScanFile> list_scans(const std::filesystem::path& dir) {
   if (!std::filesystem::is_directory(dir, ec))
     throw wiln::Error("map build: --scans " + dir.string() + " is not a folder");
   std::vector<std::filesystem::path> files;
-  for (const auto& e : std::filesystem::directory_iterator(dir)) {
-    if (!e.is_regular_file()) continue;
-    const std::string ext = e.path().extension().string();
-    if (ext == ".ply" || ext == ".pcd" || ext == ".vtk" || ext == ".csv" || ext == ".txt" || ext == ".bin")
-      files.push_back(e.path());
+  for (const auto& e : std::filesystem::directory_iterator(dir, ec)) {
+    std::string ext = e.path().extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    if (!(ext == ".ply" || ext == ".pcd" || ext == ".vtk" || ext == ".csv" || ext == ".txt" || ext == ".bin")) continue;
+    // A scan that cannot be read (a dangling link, a folder named like a scan) is an error, not a scan left out.
+    std::error_code fe;
+    if (!std::filesystem::is_regular_file(e.path(), fe))
+      throw wiln::Error("map build: " + e.path().string() + " is not a readable file (" +
+                        (fe ? fe.message() : std::string("a dangling link, or not a regular file")) + ")");
+    files.push_back(e.path());
   }
+  if (ec) throw wiln::Error("map build: cannot list " + dir.string() + ": " + ec.message());
   if (files.empty())
     throw wiln::Error("map build: no point-cloud file (.ply .pcd .vtk .csv .txt .bin) in " + dir.string());
   std::sort(files.begin(), files.end());
@@ -167,7 +174,8 @@ int run_build(const BuildArgs& a) {
     throw Error("map build: the scan names carry no time (cloud_<sec>_<nsec>), so scans match poses in sorted "
                 "order, but " + a.scans + " has " + std::to_string(files.size()) + " scans and " + a.poses +
                 " has " + std::to_string(poses.size()) + " poses");
-  if (a.max_gap <= 0 || a.max_offset < 0) throw Error("map build: --max-gap must be > 0 and --max-offset ≥ 0");
+  if (!(a.max_gap > 0) || !(a.max_offset >= 0) || !std::isfinite(a.max_offset))  // (NaN fails both)
+    throw Error("map build: --max-gap must be > 0 and --max-offset ≥ 0 (finite)");
   const PoseLookup lookup(poses, a.max_gap, a.max_offset);
   const Isometry3 T_robot_lidar = pipeline.localizer.prior.robot_to_lidar;
   prior::DeskewOptions deskew_options = pipeline.localizer.prior.deskew;
@@ -184,6 +192,7 @@ int run_build(const BuildArgs& a) {
 
   mapping::OfflineOptions o;
   o.mapping = pipeline.mapping;
+  o.store = pipeline.store;
   o.register_scans = a.register_scans;
   o.icp = pipeline.localizer.icp;
   o.stop_on_failure = !a.keep_going;
@@ -217,6 +226,7 @@ int run_build(const BuildArgs& a) {
       }
     }
     s.T_map_sensor = (by_name || a.deskew ? lookup.at(t, name) : poses[i].pose) * T_robot_lidar;
+    times[i] = t;  // the time of the pose the scan is in (deskewed: the reference time): its trajectory's and report's
     return s;
   };
 
@@ -235,33 +245,42 @@ int run_build(const BuildArgs& a) {
     inserted = done;
     show(done);
   };
+  // A replacement is built under a staging name and replaces the old map only when complete (offline.hpp).
+  const bool replacing =
+      a.replace && std::filesystem::exists(a.db) &&
+      store::MapDatabase(a.db, store::MapDatabase::Access::ReadOnly).has_map(a.name);
+  const std::string building = replacing ? store::MapDatabase::staging_name(a.name) : a.name;
+  // The poses as inserted, as the map's "scans" trajectory (robot frame, like a teach's "path"); then the map
+  // is complete.
+  auto complete = [&](store::MapDatabase& db, const std::string& map, const mapping::OfflineResult& res) {
+    ReferenceTrajectory traj;
+    for (const auto& s : res.scans) {
+      if (s.skipped) continue;
+      ReferencePose p;
+      p.t = times[s.index];
+      p.pose = s.pose_out * T_robot_lidar.inverse();
+      traj.push_back(p);
+    }
+    db.write_trajectory(map, "scans", traj);
+    db.set_metadata(map, "complete", "true");
+  };
   mapping::OfflineResult r;
   try {
-    r = mapping::build_map_offline(source, a.db, a.name, meta, o, a.replace);
+    r = mapping::build_map_offline(source, a.db, a.name, meta, o, a.replace, complete);
   } catch (const Error& e) {
     bar.done();
     std::string kept;
-    if (inserted > 0)
+    if (replacing)
+      kept = " (map '" + a.name + "' is unchanged" +
+             (inserted > 0 ? "; the " + std::to_string(inserted) + " scans inserted before are in map '" + building +
+                                 "', whose metadata says complete: false)"
+                           : ")");
+    else if (inserted > 0)
       kept = " (map '" + a.name + "' keeps the " + std::to_string(inserted) +
              " scans inserted before; its metadata says complete: false)";
     throw Error(std::string(e.what()) + kept);
   }
   bar.done();
-
-  // The poses as inserted, as the map's "scans" trajectory (robot frame, like a teach's "path").
-  ReferenceTrajectory traj;
-  for (const auto& s : r.scans) {
-    if (s.skipped) continue;
-    ReferencePose p;
-    p.t = times[s.index];
-    p.pose = s.pose_out * T_robot_lidar.inverse();
-    traj.push_back(p);
-  }
-  {
-    store::MapDatabase db(a.db, store::MapDatabase::Access::ReadWrite);
-    db.write_trajectory(a.name, "scans", traj);
-    db.set_metadata(a.name, "complete", "true");
-  }
   if (!a.report.empty()) io::write_text_atomic(a.report, csv_report(files, times, r));
 
   std::size_t registered = 0;

@@ -7,6 +7,7 @@
 
 #include "bag_replay.hpp"
 #include "commands.hpp"
+#include "interrupt.hpp"
 #include "progress.hpp"
 #include "wiln/closed_loop/closed_loop.hpp"
 #include "wiln/closed_loop/recording_replay.hpp"
@@ -96,7 +97,11 @@ int run_replay(const PhaseArgs& a, wiln::closed_loop::ReplayMode mode) {
   closed_loop::Replay replay(mode, pipeline, o);
   cli::ProgressBar bar(a.quiet);
   const std::string what = (teach ? "teach " : "localize ") + o.map_name;
-  auto progress = [&](double f, const std::string& status) { bar.update(f, what + ": " + status); };
+  cli::install_interrupt_handler();
+  auto progress = [&](double f, const std::string& status) {
+    cli::throw_if_interrupted(what);
+    bar.update(f, what + ": " + status);
+  };
   if (manifest) closed_loop::replay_recording(a.recording, replay, progress);
   else cli::replay_bag(*plan, replay, progress);
   const auto r = replay.finish();
@@ -129,7 +134,11 @@ wiln::closed_loop::RunOutcome run_in_world(const PhaseArgs& a, const char* phase
   o.seed = a.seed;
   o.out = a.out;
   wiln::cli::ProgressBar bar(a.quiet);
-  o.progress = [&](double f, const std::string& what) { bar.update(f, what); };
+  wiln::cli::install_interrupt_handler();
+  o.progress = [&](double f, const std::string& what) {
+    wiln::cli::throw_if_interrupted(phase);
+    bar.update(f, what);
+  };
   const auto r = run(world, sim_config(a), pipeline, o);
   bar.done();
   if (!a.quiet) print_summary(phase, r);

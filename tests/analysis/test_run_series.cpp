@@ -118,6 +118,18 @@ TEST(RunSeries, SummaryJsonIsValidAndComplete) {
   EXPECT_EQ(iv.items[0].at("cause").str, "localization_failure");
   EXPECT_EQ(iv.items[1].at("cause").str, "battery \"outage\"\n(R7)");  // escaped and read back
   EXPECT_EQ(iv.items[1].at("distance_m").num, 120.5);
+  // Localization stops, recovered or not, in the same form; an empty list when there were none.
+  EXPECT_EQ(j.at("localization_stops").type, Json::Array);
+  EXPECT_TRUE(j.at("localization_stops").items.empty());
+  RunSeries with_stops = example();
+  with_stops.add_localization_stop("deskew: no pose at t = 5.1", 42.25);
+  EXPECT_THROW(with_stops.add_localization_stop("", 1.0), Error);
+  EXPECT_THROW(with_stops.add_localization_stop("x", std::nan("")), Error);
+  const Json js = parse_json(summary_json(with_stops.summary()));
+  ASSERT_EQ(js.at("localization_stops").items.size(), 1u);
+  EXPECT_EQ(js.at("localization_stops").items[0].at("cause").str, "deskew: no pose at t = 5.1");
+  EXPECT_EQ(js.at("localization_stops").items[0].at("distance_m").num, 42.25);
+  EXPECT_EQ(js.at("interventions").items.size(), 2u);
   // Unknown statistics are null (JSON has no NaN).
   RunSummary u = s;
   u.localization_error_max_m = kUnknown;

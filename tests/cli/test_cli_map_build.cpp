@@ -235,6 +235,111 @@ TEST(CliMapBuild, BadInputIsRefusedWithAMessage) {
     EXPECT_EQ(o.status, 2);
     EXPECT_TRUE(has(o, "poses.tum")) << o.text;
   }
+  {  // a NaN bound would switch the check off
+    const Drive d(2, 0.0);
+    const Out o = wiln_run(d.args("--max-gap nan"));
+    EXPECT_NE(o.status, 0) << o.text;
+    EXPECT_TRUE(has(o, "--max-gap")) << o.text;
+    EXPECT_FALSE(std::filesystem::exists(d.db));
+  }
+}
+
+TEST(CliMapBuild, AFailedReplacementLeavesTheOldMapAsItWas) {
+  const Drive d(4, 0.0);
+  ASSERT_EQ(wiln_run(d.args()).status, 0);
+  const auto before = [&] {
+    store::MapDatabase db(d.db, store::MapDatabase::Access::ReadOnly);
+    return std::make_pair(db.info("yard").points, db.read_trajectory("yard", "scans").size());
+  }();
+  ASSERT_GT(before.first, 1000);
+  ASSERT_EQ(before.second, 4u);
+  // The replacement's third scan is truncated: the build fails after two scans are in.
+  const auto victim = d.scans / ("cloud_" + std::to_string(kSec) + "_250000000.ply");
+  std::filesystem::resize_file(victim, std::filesystem::file_size(victim) / 2);
+  const Out o = wiln_run(d.args("--replace --register"));
+  EXPECT_EQ(o.status, 2) << o.text;
+  EXPECT_TRUE(has(o, "map 'yard' is unchanged")) << o.text;
+  {
+    store::MapDatabase db(d.db, store::MapDatabase::Access::ReadOnly);
+    const auto info = db.info("yard");
+    EXPECT_EQ(info.points, before.first);
+    EXPECT_EQ(info.metadata.extra.at("complete"), "true");
+    EXPECT_EQ(db.read_trajectory("yard", "scans").size(), 4u);
+    // What the failed build inserted is kept under the staging name, marked incomplete.
+    const std::string staging = store::MapDatabase::staging_name("yard");
+    ASSERT_TRUE(db.has_map(staging));
+    EXPECT_EQ(db.info(staging).metadata.extra.at("complete"), "false");
+  }
+  EXPECT_EQ(wiln_run("map check " + d.db.string()).status, 0);
+  // Repaired, the replacement takes the old map's place (and the stale staging map is gone).
+  const Drive fresh(3, 0.0);
+  std::filesystem::copy_file(fresh.scans / ("cloud_" + std::to_string(kSec) + "_250000000.ply"), victim,
+                             std::filesystem::copy_options::overwrite_existing);
+  const Out ok = wiln_run(d.args("--replace"));
+  ASSERT_EQ(ok.status, 0) << ok.text;
+  store::MapDatabase db(d.db, store::MapDatabase::Access::ReadOnly);
+  EXPECT_EQ(db.info("yard").metadata.extra.at("complete"), "true");
+  EXPECT_EQ(db.read_trajectory("yard", "scans").size(), 4u);
+  EXPECT_FALSE(db.has_map(store::MapDatabase::staging_name("yard")));
+  EXPECT_EQ(db.maps().size(), 1u);
+}
+
+TEST(CliMapBuild, TheConfigurationsStoreSectionIsUsed) {
+  // Compression level 0 against 9: the cells' stored size shows which one wrote them.
+  const Drive d(3, 0.0);
+  std::int64_t bytes[2] = {0, 0};
+  for (int i = 0; i < 2; ++i) {
+    const auto cfg = d.dir / ("store" + std::to_string(i) + ".yaml");
+    io::write_text_atomic(cfg, std::string("store:\n  compression_level: ") + (i == 0 ? "0" : "9") +
+                                   "\n  synchronous: normal\n");
+    const Out o = wiln_run(d.args("--replace --config " + cfg.string()));
+    ASSERT_EQ(o.status, 0) << o.text;
+    bytes[i] = store::MapDatabase(d.db, store::MapDatabase::Access::ReadOnly).info("yard").bytes;
+  }
+  std::printf("cell bytes: %lld at level 0, %lld at level 9\n", static_cast<long long>(bytes[0]),
+              static_cast<long long>(bytes[1]));
+  EXPECT_GT(bytes[0], bytes[1] * 11 / 10);
+}
+
+TEST(CliMapBuild, DeskewedScansStoreThePoseOfTheirReferenceTime) {
+  // Scans with per-point times 0 … 50 ms deskewed to their end (prior.deskew.reference: end): the "scans"
+  // trajectory holds each scan's end time with the pose at that time (before, the name's time with that pose).
+  const Drive d(3, 0.0);
+  for (const auto& e : std::filesystem::directory_iterator(d.scans)) {
+    PointCloud c = io::read_cloud(e.path());
+    auto& time = c.add_descriptor(descriptor::kTime, 1);
+    for (Eigen::Index i = 0; i < c.size(); ++i) time(0, i) = 0.05f * static_cast<float>(i) / static_cast<float>(c.size() - 1);
+    io::write_cloud(e.path(), c);
+  }
+  const auto cfg = d.dir / "end.yaml";
+  io::write_text_atomic(cfg, "prior:\n  deskew:\n    reference: end\n");
+  const Out o = wiln_run(d.args("--deskew --config " + cfg.string()));
+  ASSERT_EQ(o.status, 0) << o.text;
+  store::MapDatabase db(d.db, store::MapDatabase::Access::ReadOnly);
+  const ReferenceTrajectory tr = db.read_trajectory("yard", "scans");
+  ASSERT_EQ(tr.size(), 3u);
+  for (std::size_t i = 0; i < tr.size(); ++i) {
+    EXPECT_NEAR(tr[i].t, static_cast<double>(kSec) + d.times[i] + 0.05, 1e-6) << i;
+    EXPECT_LT((tr[i].pose.translation() - truth_at(d.times[i] + 0.05).translation()).norm(), 1e-3) << i;
+  }
+}
+
+TEST(CliMapBuild, ScanFilesAreNeverLeftOutSilently) {
+  {  // an upper-case extension is a scan like the others
+    const Drive d(3, 0.0);
+    const auto f = d.scans / ("cloud_" + std::to_string(kSec) + "_150000000.ply");
+    std::filesystem::rename(f, d.scans / ("cloud_" + std::to_string(kSec) + "_150000000.PLY"));
+    const Out o = wiln_run(d.args());
+    ASSERT_EQ(o.status, 0) << o.text;
+    EXPECT_TRUE(has(o, "3 scans")) << o.text;
+  }
+  {  // a dangling link named like a scan is an error naming it
+    const Drive d(2, 0.0);
+    std::filesystem::create_symlink(d.dir / "nowhere.ply", d.scans / ("cloud_" + std::to_string(kSec) + "_900000000.ply"));
+    const Out o = wiln_run(d.args());
+    EXPECT_EQ(o.status, 2) << o.text;
+    EXPECT_TRUE(has(o, "cloud_1690000000_900000000.ply is not a readable file")) << o.text;
+  }
 }
 
 // norlab_icp_mapper's four real scans with their ICP-odometry poses (trajectory.csv, ROS Odometry columns,

@@ -5,8 +5,14 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <csignal>
 #include <filesystem>
 #include <fstream>
+#include <thread>
+
+#include <fcntl.h>
+#include <sys/wait.h>
+#include <unistd.h>
 #include <regex>
 #include <string>
 
@@ -195,4 +201,72 @@ TEST(CliReplay, TeachAndRepeatInAWorldWriteTheirSummaries) {
                               r.p("world.db"));
   EXPECT_NE(again.status, 0);
   EXPECT_TRUE(has(again, "C3")) << again.text;
+
+  // A replacement that fails half-way (a sweep file of the recording cut short) leaves the old map as it was;
+  // what it taught stays under the staging name, marked incomplete.
+  const auto info_of = [&](const std::string& name) {
+    const auto o = wiln_run("map info " + r.p("world.db") + " \"" + name + "\"");
+    std::smatch m;
+    EXPECT_TRUE(std::regex_search(o.text, m, std::regex("points +([0-9][0-9 ]*)"))) << o.text;
+    return std::make_pair(m.size() > 1 ? m[1].str() : std::string(), o.text);
+  };
+  const auto before = info_of("C3");
+  fs::copy(r.dir / "teach_rec", r.dir / "broken_rec", fs::copy_options::recursive);
+  const auto victim = r.dir / "broken_rec" / "sweeps" / "000035.ply";
+  fs::resize_file(victim, fs::file_size(victim) / 2);
+  const auto broken = wiln_run("teach --recording " + r.p("broken_rec") + " --name C3 --replace --quiet --db " +
+                               r.p("world.db"));
+  EXPECT_NE(broken.status, 0);
+  EXPECT_TRUE(has(broken, "000035.ply")) << broken.text;
+  const auto after = info_of("C3");
+  EXPECT_EQ(after.first, before.first);
+  EXPECT_TRUE(has({0, after.second}, "complete = true")) << after.second;
+  const auto staged = info_of("C3 (replacement in progress)");
+  EXPECT_TRUE(has({0, staged.second}, "complete = false")) << staged.second;
+  EXPECT_EQ(wiln_run("map check " + r.p("world.db")).status, 0);
+  // A replacement that finishes takes the old map's place, and the staging map is gone.
+  const auto replaced = wiln_run("teach --world " + r.p("w") + " --path C --duration 3 --seed 9 --name C3 --replace --quiet --db " +
+                                 r.p("world.db"));
+  ASSERT_EQ(replaced.status, 0) << replaced.text;
+  const auto list = wiln_run("map info " + r.p("world.db"));
+  EXPECT_TRUE(has(list, "C3")) << list.text;
+  EXPECT_FALSE(has(list, "replacement in progress")) << list.text;
+  EXPECT_NE(info_of("C3").first, before.first);  // another sensor-noise seed: other points
+}
+
+// Ctrl-C during a teach (the normal way an operator ends one early): the teach stops at its next progress
+// report, says so, and keeps every cell and the path committed so far, with the map marked incomplete.
+TEST(CliReplay, CtrlCDuringATeachKeepsWhatWasTaught) {
+  auto& r = runs();
+  const std::string db = r.p("sigint.db"), log = r.p("sigint.log"), world = r.p("w");
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd >= 0) {
+      dup2(fd, 1);
+      dup2(fd, 2);
+    }
+    execl(WILN_BINARY, "wiln", "teach", "--world", world.c_str(), "--path", "C", "--duration", "120", "--quiet",
+          "--db", db.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  // Until the teach has mapped for a while: its database exists, then 12 s more (≈ 3 simulated seconds).
+  for (int i = 0; i < 600 && !fs::exists(db); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  std::this_thread::sleep_for(std::chrono::seconds(12));
+  ASSERT_EQ(kill(pid, SIGINT), 0);
+  int st = 0;
+  ASSERT_EQ(waitpid(pid, &st, 0), pid);
+  std::ifstream in(log);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ASSERT_TRUE(WIFEXITED(st)) << "killed by the signal instead of stopping: " << text;
+  EXPECT_EQ(WEXITSTATUS(st), 2) << text;
+  EXPECT_NE(text.find("teach interrupted by SIGINT"), std::string::npos) << text;
+  EXPECT_EQ(wiln_run("map check " + db).status, 0);
+  const auto info = wiln_run("map info " + db + " C");
+  EXPECT_TRUE(has(info, "complete = false")) << info.text;
+  EXPECT_TRUE(has(info, "interrupted_after_sweeps = ")) << info.text;
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(info.text, m, std::regex("points +([0-9][0-9 ]*)"))) << info.text;
+  EXPECT_GT(m[1].str().size(), 4u) << info.text;  // ≥ 10 000 points were kept
 }

@@ -12,6 +12,8 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <sstream>
+#include <string>
 
 #include "wiln/closed_loop/closed_loop.hpp"
 #include "wiln/closed_loop/recording_replay.hpp"
@@ -164,3 +166,85 @@ TEST(ClosedLoop, LocalizationReplayOfARecordedDriveMatchesTheTruth) {
   EXPECT_TRUE(fs::exists(f.dir / "localize_replay" / "summary.json"));
 }
 // (Teaching from a recording, with its stored truth, is tested end to end in tests/cli/test_cli_replay.cpp.)
+
+// A recorded drive whose IMU stream has a 120 ms hiccup (12 lost messages: more than the prior's 50 ms gap
+// bound). The sweeps that need the missing interval fail their localization with the prior's cause, as a real
+// robot's would; the replay goes on and writes its results (before, the gap threw out of the replay: no
+// sweeps.csv, no summary).
+TEST(ClosedLoop, AnImuGapFailsTheSweepsItCoversNotTheRun) {
+  auto& f = fixture();
+  sim::DriveOptions d;
+  d.path = "C";
+  d.duration = 9;  // 2 s at rest, ≈ 8 m of road
+  d.seed = 6;
+  const fs::path rec = f.dir / "gap_drive";
+  const auto drive = sim::run_drive(f.world, f.sim, d, rec);
+  ASSERT_GT(drive.sweeps, 80);
+  // Drop the IMU messages of 5.03 … 5.15 s.
+  {
+    std::ifstream in(rec / "imu.csv");
+    std::ostringstream out;
+    std::string line;
+    std::getline(in, line);
+    out << line << "\n";
+    int dropped = 0;
+    while (std::getline(in, line)) {
+      const double t = std::stod(line.substr(0, line.find(',')));
+      if (t > 5.025 && t < 5.155) {
+        ++dropped;
+        continue;
+      }
+      out << line << "\n";
+    }
+    ASSERT_GE(dropped, 12);
+    std::ofstream(rec / "imu.csv", std::ios::trunc) << out.str();
+  }
+  const auto manifest = closed_loop::read_recording_manifest(rec);
+  for (const auto mode : {closed_loop::ReplayMode::Localize, closed_loop::ReplayMode::Teach}) {
+    const bool teach = mode == closed_loop::ReplayMode::Teach;
+    closed_loop::ReplayOptions o;
+    o.db = teach ? f.dir / "gap_teach.db" : f.db;
+    o.map_name = teach ? "gap" : "C-short";
+    o.out = f.dir / (teach ? "gap_teach" : "gap_localize");
+    closed_loop::Replay replay(mode,
+                               closed_loop::with_robot_geometry(f.pipeline, manifest.base_lidar, manifest.base_imu,
+                                                                manifest.track_width),
+                               o);
+    ASSERT_NO_THROW(closed_loop::replay_recording(rec, replay)) << (teach ? "teach" : "localize");
+    const auto out = replay.finish();
+    const auto& c = replay.counts();
+    // The sweeps overlapping the gap (5.03 … 5.15 s: those starting at 5.0 and 5.1, and 4.9 for its deskewing's
+    // end) failed with the prior's cause; every other sweep localized.
+    int gap_failures = 0, other_failures = 0;
+    for (const auto& r : out.series.records) {
+      if (r.accepted != 0) continue;
+      (r.t > 4.85 && r.t < 5.2 ? gap_failures : other_failures) += 1;
+    }
+    EXPECT_GE(gap_failures, 1) << (teach ? "teach" : "localize");
+    EXPECT_LE(gap_failures, 3) << (teach ? "teach" : "localize");
+    EXPECT_EQ(other_failures, 0) << (teach ? "teach" : "localize");
+    EXPECT_GE(c.sweeps_processed + c.dropped_after_stop, drive.sweeps - 12);
+    EXPECT_TRUE(fs::exists(o.out / "summary.json"));
+    EXPECT_TRUE(fs::exists(o.out / "sweeps.csv"));
+    EXPECT_LE(out.summary.localization_error_max_m, 0.30) << (teach ? "teach" : "localize");
+    if (!teach) {
+      // The repeat stopped for it, and that stop is in the summary although it resumed by itself.
+      ASSERT_FALSE(out.summary.localization_stops.empty());
+      const std::string& cause = out.summary.localization_stops.front().cause;
+      EXPECT_TRUE(cause.rfind("deskew:", 0) == 0 || cause.rfind("prior:", 0) == 0) << cause;
+      EXPECT_TRUE(out.summary.interventions.empty()) << out.summary.interventions.front().cause;
+    }
+    if (teach) {
+      // The teach kept its path through the gap (poses from the prior on either side of it) and finished.
+      store::MapDatabase db(o.db, store::MapDatabase::Access::ReadOnly);
+      EXPECT_EQ(db.info("gap").metadata.extra.at("complete"), "true");
+      const auto path = db.read_trajectory("gap", "path");
+      ASSERT_GT(path.size(), 100u);
+      double worst = 0;
+      for (std::size_t i = 1; i < path.size(); ++i)
+        worst = std::max(worst, (path[i].pose.translation() - path[i - 1].pose.translation()).norm());
+      EXPECT_LT(worst, 0.3);  // no hole in the path wider than the 120 ms gap at ≈ 1.2 m/s (plus d_ref)
+    }
+  }
+}
+

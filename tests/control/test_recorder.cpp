@@ -2,6 +2,7 @@
 // segment splits at reversals and in-place turns, smoothing, bad input, configuration.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <random>
@@ -156,6 +157,60 @@ TEST(Recorder, ALocalizationJumpBackwardsIsNotAReversal) {
   EXPECT_GT(count_segments(record(poses, eager, {}, rng)), 1);
 }
 
+TEST(Recorder, APersistentCorrectionBackwardsAt100HzIsNotAReversal) {
+  // The teach records at the prior's 100 Hz. Forwards at 1.25 m/s; after 5 s an accepted ICP correction moves
+  // the map poses 0.45 m back for good (ramped over one sweep interval, as the teach interpolates corrections).
+  // On the map poses alone that is 0.25 m back in far more than 3 consecutive poses; the odometry poses, which
+  // the correction does not move, show the robot never stopped driving forwards.
+  const double v = 1.25, rate = 100.0;
+  auto run = [&](bool with_odometry, double back_from, double back_until) {
+    ReferencePathRecorder rec;
+    for (int i = 0; i <= 1200; ++i) {
+      const double t = 100.0 + i / rate, x = v * i / rate;
+      // Odometry: forwards at v, except between back_from and back_until (s) where it really drives back.
+      double xo = x;
+      if (t - 100.0 > back_from) xo = v * back_from - v * (std::min(t - 100.0, back_until) - back_from) +
+                                      std::max(0.0, t - 100.0 - back_until) * v;
+      const double ramp = std::clamp((t - 105.0) / 0.1, 0.0, 1.0);  // the correction, 0 → −0.45 m
+      const Isometry3 odometry = from_xyz_rpy(xo, 0, 0.3, 0, 0, 0);
+      const Isometry3 map = from_xyz_rpy(xo - 0.45 * ramp, 0, 0.3, 0, 0, 0);
+      if (with_odometry)
+        rec.add(t, map, odometry);
+      else
+        rec.add(t, map);
+    }
+    return rec.finish();
+  };
+  const ReferenceTrajectory t = run(true, 1e9, 1e9);
+  EXPECT_EQ(count_segments(t), 1);
+  for (const auto& r : t) EXPECT_EQ(r.direction, 1);
+  // Poses stay ahead of each other: the 0.45 m behind the last kept pose are not recorded until passed.
+  for (std::size_t i = 1; i < t.size(); ++i)
+    EXPECT_GT(t[i].pose.translation().x(), t[i - 1].pose.translation().x());
+  // Without the odometry poses the same correction reverses the path twice (what the teach did before).
+  EXPECT_GE(count_segments(run(false, 1e9, 1e9)), 3);
+  // A real reversal (the odometry drives back from 8 s to 10 s: 2.5 m) still splits, at the turning point.
+  const ReferenceTrajectory r = run(true, 8.0, 10.0);
+  ASSERT_EQ(count_segments(r), 3);
+  std::size_t k = 0;
+  while (r[k].segment == r.front().segment) ++k;
+  EXPECT_EQ(r[k].direction, -1);
+  EXPECT_NEAR(r[k].pose.translation().x(), v * 8.0 - 0.45, 0.02);
+}
+
+TEST(Recorder, RefusesMixingPosesWithAndWithoutOdometry) {
+  ReferencePathRecorder a;
+  a.add(1.0, from_xyz_rpy(0, 0, 0, 0, 0, 0));
+  EXPECT_THROW(a.add(1.1, from_xyz_rpy(0.1, 0, 0, 0, 0, 0), from_xyz_rpy(0.1, 0, 0, 0, 0, 0)), Error);
+  ReferencePathRecorder b;
+  b.add(1.0, from_xyz_rpy(0, 0, 0, 0, 0, 0), from_xyz_rpy(0, 0, 0, 0, 0, 0));
+  EXPECT_THROW(b.add(1.1, from_xyz_rpy(0.1, 0, 0, 0, 0, 0)), Error);
+  const double nan = std::nan("");
+  Isometry3 bad = Isometry3::Identity();
+  bad.translation().x() = nan;
+  EXPECT_THROW(b.add(1.1, from_xyz_rpy(0.1, 0, 0, 0, 0, 0), bad), Error);
+}
+
 TEST(Recorder, StartsBackwardsWithoutAOnePoseSegment) {
   std::mt19937_64 rng(3);
   const ReferenceTrajectory t = record(drive(line(0, 0, kPi, 5.0, 0.01), -1, 0.05), {}, {}, rng);
@@ -196,6 +251,29 @@ TEST(Recorder, SplitsAtInPlaceTurns) {
     EXPECT_TRUE(y < 0.3 || y > kPi - 0.3) << y;
   }
   EXPECT_NO_THROW(ReferencePath p(t));
+}
+
+TEST(Recorder, ATurnOnTheSpotAtTheEndLeavesNoOnePoseSegment) {
+  // Out 6 m east, then the operator turns the robot round on the spot and stops (drifting a few cm): a last
+  // segment of one pose could never be passed by a repeat.
+  std::mt19937_64 rng(8);
+  std::vector<Pose2D> poses = drive(line(0, 0, 0, 6.0, 0.01), 1, 0.1);
+  append_poses(poses, spin(6.0, 0.0, 0.0, kPi, 0.05));
+  auto tail = spin(6.0, 0.0, kPi, kPi + 0.01, 0.005);
+  for (auto& p : tail) p.x -= 0.08;  // 8 cm on in the new heading: a pose after the turn is kept
+  append_poses(poses, tail);
+  const ReferenceTrajectory t = record(poses, {}, {}, rng);
+  ASSERT_GE(t.size(), 2u);
+  EXPECT_EQ(count_segments(t), 1);
+  EXPECT_NEAR(t.back().pose.translation().x(), 6.0, 0.11);
+  EXPECT_NEAR(wrap_angle(yaw_of(t.back().pose.linear())), 0.0, 0.05);
+  EXPECT_NO_THROW(ReferencePath p(t));
+  // Driving on after that turn does start a second segment there (the turn was seen).
+  append_poses(poses, drive(line(5.9, 0, kPi, 1.0, 0.01), 1, 0.1));
+  const ReferenceTrajectory on = record(poses, {}, {}, rng);
+  ASSERT_EQ(count_segments(on), 2);
+  EXPECT_GE(std::count_if(on.begin(), on.end(), [&](const ReferencePose& r) { return r.segment == on.back().segment; }),
+            5);
 }
 
 TEST(Recorder, TurnAtTheStartRestartsThePath) {

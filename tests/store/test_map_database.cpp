@@ -177,6 +177,46 @@ TEST(MapDatabase, ReplaceAndRemoveMaps) {
   EXPECT_TRUE(db.check().sound());
 }
 
+TEST(MapDatabase, RenamingAMapTakesAnotherMapsPlaceInOneTransaction) {
+  TempDir dir;
+  MapDatabase db(dir / "m.wiln", MapDatabase::Access::ReadWrite);
+  const PointCloud old_cell = make_cell(1, {0, 0, 0}, 1, 3000), new_cell = make_cell(2, {1, 0, 0}, 1, 4000);
+  db.create_map("road", meta("old lidar"));
+  db.write_cell("road", {0, 0, 0}, old_cell);
+  db.write_trajectory("road", "path", fixtures::make_trajectory(1, 50));
+  const std::string staging = MapDatabase::staging_name("road");
+  db.create_map(staging, meta("new lidar"));
+  db.write_cell(staging, {1, 0, 0}, new_cell);
+  const ReferenceTrajectory new_path = fixtures::make_trajectory(2, 80);
+  db.write_trajectory(staging, "path", new_path);
+  // Without replace an existing name is refused, and nothing changes.
+  EXPECT_NE(error_of([&] { db.rename_map(staging, "road"); }).find("exists already"), std::string::npos);
+  EXPECT_EQ(db.info("road").metadata.sensor, "old lidar");
+  EXPECT_TRUE(db.has_map(staging));
+  db.rename_map(staging, "road", /*replace=*/true);
+  EXPECT_FALSE(db.has_map(staging));
+  ASSERT_EQ(db.maps().size(), 1u);
+  const MapInfo mi = db.info("road");
+  EXPECT_EQ(mi.metadata.sensor, "new lidar");
+  EXPECT_EQ(mi.cells, 1);
+  EXPECT_FALSE(db.read_cell("road", {0, 0, 0}));  // the old map's cells went with it
+  EXPECT_TRUE(bitwise_equal(*db.read_cell("road", {1, 0, 0}), new_cell));
+  EXPECT_TRUE(fixtures::bit_equal(db.read_trajectory("road", "path"), new_path));
+  EXPECT_TRUE(db.check().sound());
+  // A plain rename, a rename onto itself, an unknown map, a bad new name.
+  db.rename_map("road", "trail");
+  EXPECT_TRUE(db.has_map("trail"));
+  EXPECT_FALSE(db.has_map("road"));
+  db.rename_map("trail", "trail", true);
+  EXPECT_EQ(db.info("trail").cells, 1);
+  EXPECT_NE(error_of([&] { db.rename_map("zzz", "x"); }).find("no map named 'zzz'"), std::string::npos);
+  EXPECT_NE(error_of([&] { db.rename_map("trail", " x"); }).find("starts or ends with a space"), std::string::npos);
+  EXPECT_TRUE(db.has_map("trail"));
+  // Read-only access refuses it.
+  MapDatabase ro(dir / "m.wiln", MapDatabase::Access::ReadOnly);
+  EXPECT_THROW(ro.rename_map("trail", "x"), Error);
+}
+
 TEST(MapDatabase, RemovingAMapReturnsItsSpace) {
   TempDir dir;
   const auto file = dir / "m.wiln";

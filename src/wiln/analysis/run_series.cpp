@@ -53,6 +53,13 @@ void RunSeries::add_intervention(std::string cause, double distance_m) {
   interventions.push_back({std::move(cause), distance_m});
 }
 
+void RunSeries::add_localization_stop(std::string cause, double distance_m) {
+  if (cause.empty()) throw Error("run " + run_id + ": a localization stop needs a cause");
+  if (!std::isfinite(distance_m))
+    throw Error("run " + run_id + ": localization stop '" + cause + "' at a non-finite distance");
+  localization_stops.push_back({std::move(cause), distance_m});
+}
+
 RunSummary RunSeries::summary() const {
   RunSummary s;
   s.run_id = run_id;
@@ -61,6 +68,7 @@ RunSummary RunSeries::summary() const {
   s.sweeps = static_cast<std::int64_t>(records.size());
   s.completed = completed;
   s.interventions = interventions;
+  s.localization_stops = localization_stops;
   s.collisions = collisions;
   if (records.empty()) return s;
   s.duration_s = records.back().t - records.front().t;
@@ -123,11 +131,15 @@ std::string summary_json(const RunSummary& s) {
   o << "  \"distance_m\": " << json_number(s.distance_m) << ",\n";
   o << "  \"sweeps\": " << s.sweeps << ",\n";
   o << "  \"completed\": " << (s.completed ? "true" : "false") << ",\n";
-  o << "  \"interventions\": [";
-  for (std::size_t i = 0; i < s.interventions.size(); ++i)
-    o << (i ? ", " : "") << "{\"cause\": " << json_string(s.interventions[i].cause)
-      << ", \"distance_m\": " << json_number(s.interventions[i].distance_m) << "}";
-  o << "],\n";
+  auto events = [&](const char* key, const std::vector<Intervention>& v) {
+    o << "  \"" << key << "\": [";
+    for (std::size_t i = 0; i < v.size(); ++i)
+      o << (i ? ", " : "") << "{\"cause\": " << json_string(v[i].cause)
+        << ", \"distance_m\": " << json_number(v[i].distance_m) << "}";
+    o << "],\n";
+  };
+  events("interventions", s.interventions);
+  events("localization_stops", s.localization_stops);
   o << "  \"collisions\": " << s.collisions << ",\n";
   o << "  \"cross_track_median_m\": " << json_number(s.cross_track_median_m) << ",\n";
   o << "  \"cross_track_max_m\": " << json_number(s.cross_track_max_m) << ",\n";

@@ -42,6 +42,9 @@ struct RunSummary {
   std::int64_t sweeps = 0;
   bool completed = false;
   std::vector<Intervention> interventions;
+  // Every stop of a repeat for a localization failure (§3.4), including those it recovered from by itself
+  // (localized again within the recover window); the ones that needed the operator are interventions too.
+  std::vector<Intervention> localization_stops;
   int collisions = 0;
   double cross_track_median_m = kUnknown, cross_track_max_m = kUnknown;
   double cross_track_true_median_m = kUnknown, cross_track_true_max_m = kUnknown;
@@ -56,6 +59,7 @@ struct RunSeries {
   std::string run_id, path, condition;  // e.g. "R9", "B'", "snowstorm"
   std::vector<SweepRecord> records;
   std::vector<Intervention> interventions;
+  std::vector<Intervention> localization_stops;  // RunSummary::localization_stops
   int collisions = 0;
   bool completed = false;
 
@@ -64,11 +68,12 @@ struct RunSeries {
   void add(const SweepRecord& r);
   // Throws wiln::Error for an empty cause or a non-finite distance.
   void add_intervention(std::string cause, double distance_m);
+  void add_localization_stop(std::string cause, double distance_m);  // the same checks
   RunSummary summary() const;
 };
 
 // summary.json: an object with the keys distance_m, completed, interventions ([{cause, distance_m}]),
-// collisions, cross_track_median_m, cross_track_max_m, localization_error_median_m, localization_error_p95_m,
+// localization_stops (the same form), collisions, cross_track_median_m, cross_track_max_m, localization_error_median_m, localization_error_p95_m,
 // localization_error_max_m, processing_ms_median, processing_ms_p99, and run_id, path, condition, duration_s,
 // sweeps, heading_error_median_rad. Unknown statistics are null.
 std::string summary_json(const RunSummary& s);

@@ -212,7 +212,9 @@ RunOutcome run_repeat(const sim::World& base, const sim::SimConfig& sim_config,
   series.condition = weather_name(sim_config, o.days_after);
   TruthBuffer truth;
   const auto wall0 = std::chrono::steady_clock::now();
-  const double limit = kSettle + 3.0 * path.length() / pipeline.controller.v_min + 120;
+  // Three times the path at v_min (a robot pinned against a tree while "following" must not run for ever; v_min
+  // may be configured 0, then 0.1 m/s).
+  const double limit = kSettle + 3.0 * path.length() / std::max(pipeline.controller.v_min, 0.1) + 120;
   detail::DistanceCounter odometer(0.0);  // the true path: no jitter to filter out
   odometer.add(Eigen::Vector2d(simulator.vehicle().x, simulator.vehicle().y));
   double next_progress = 0, resume_at = -1;
@@ -269,6 +271,7 @@ RunOutcome run_repeat(const sim::World& base, const sim::SimConfig& sim_config,
       if (e.kind == "collision") series.collisions++;
     for (const auto& e : repeat.take_events()) {
       if (e.kind == "goal") done = true;
+      if (e.kind == "localization_stop") series.add_localization_stop(e.cause, odometer.total());
       if (e.kind == "refused" || e.kind == "intervention") {
         // The operator walks up, puts the robot back on the path where it stopped (the true taught pose
         // nearest to it) and gives its pose again, as the report's operators did.

@@ -146,6 +146,7 @@ struct Replay::State {
     series.add(row);
     for (const auto& e : repeat->take_events()) {
       if (e.kind == "goal") stopped = true;
+      if (e.kind == "localization_stop") series.add_localization_stop(e.cause, odometer.total());
       if (e.kind != "refused" && e.kind != "intervention") continue;
       series.add_intervention(e.kind == "refused" ? "initialization refused: " + e.cause : e.cause, odometer.total());
       if (static_cast<int>(series.interventions.size()) >= o.max_interventions) {

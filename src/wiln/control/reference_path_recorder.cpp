@@ -32,6 +32,24 @@ ReferencePathRecorder::ReferencePathRecorder(RecorderConfig config) : c_(config)
 }
 
 void ReferencePathRecorder::add(double t, const Isometry3& pose) {
+  if (motion_source_ == 2)
+    throw Error("reference path recorder: pose at t = " + std::to_string(t) +
+                ": given without its odometry pose after poses with one");
+  motion_source_ = 1;
+  add_raw(t, pose, pose);
+}
+
+void ReferencePathRecorder::add(double t, const Isometry3& pose, const Isometry3& odometry) {
+  if (motion_source_ == 1)
+    throw Error("reference path recorder: pose at t = " + std::to_string(t) +
+                ": given with an odometry pose after poses without one");
+  if (!odometry.matrix().allFinite())
+    throw Error("reference path recorder: pose at t = " + std::to_string(t) + ": non-finite odometry pose");
+  motion_source_ = 2;
+  add_raw(t, pose, odometry);
+}
+
+void ReferencePathRecorder::add_raw(double t, const Isometry3& pose, const Isometry3& motion) {
   auto fail = [&](const std::string& what) {
     throw Error("reference path recorder: pose at t = " + std::to_string(t) + ": " + what);
   };
@@ -44,11 +62,12 @@ void ReferencePathRecorder::add(double t, const Isometry3& pose) {
   Raw r{t, pose, 0.0};
   if (have_prev_) {
     // Longitudinal step in the previous robot frame: its sign is the driving direction.
-    r.s = prev_.s + (prev_.pose.linear().transpose() * (pose.translation() - prev_.pose.translation())).x();
+    r.s = prev_.s + (prev_motion_.linear().transpose() * (motion.translation() - prev_motion_.translation())).x();
   } else {
     extreme_ = r;  // the start: direction still undecided
   }
   prev_ = r;
+  prev_motion_ = motion;
   have_prev_ = true;
   pending_.push_back(r);
   decide();
@@ -148,6 +167,9 @@ ReferenceTrajectory ReferencePathRecorder::finish() {
   ReferenceTrajectory out = std::move(out_);
   const std::size_t received = received_;
   *this = ReferencePathRecorder(c_);
+  // A teach that ends with a turn on the spot leaves a last segment of one pose (the one after the turn): it
+  // has no direction of travel to follow, and a repeat could never pass it. The path ends before the turn.
+  if (out.size() >= 3 && out.back().segment != out[out.size() - 2].segment) out.pop_back();
   if (out.size() < 2)
     throw Error("reference path recorder: " + std::to_string(out.size()) + " pose(s) kept from " +
                 std::to_string(received) + " received: the robot did not move d_ref = " + std::to_string(c_.d_ref) +

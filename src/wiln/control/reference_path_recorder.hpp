@@ -8,7 +8,10 @@
 // the farthest point reached in the current direction, in `direction_flip_poses` consecutive poses.
 // Localization noise (a few cm per scan) never adds up to that, a single jump backwards (§6.1) is one pose,
 // and the flip is placed where the robot really turned back (that farthest point), which starts the new
-// segment. Poses after that point wait (at most until the flip or a new farthest point decides them).
+// segment. When the caller also gives the pose in the odometry frame (the prior's dead reckoning, which ICP's
+// corrections never move), s is measured there: a correction that moves the map poses back for good (an
+// accepted ICP step along a corridor, §6.1) is not driving backwards however many poses follow it — the teach
+// records at the prior's 100 Hz, where "3 consecutive poses" is only 30 ms. Poses after that point wait (at most until the flip or a new farthest point decides them).
 // Within a segment a pose is kept only when it lies ahead of the last kept one in the driving direction, so a
 // short correction backwards below the flip distance leaves no zig-zag in the path.
 //
@@ -51,6 +54,9 @@ class ReferencePathRecorder {
   // One localization result: time t (s, strictly increasing) and the robot pose 𝒢←ℛ. Throws wiln::Error on a
   // non-finite time or pose, a time not after the previous one, or a rotation that is not one.
   void add(double t, const Isometry3& pose);
+  // The same, with the driving direction measured on `odometry` (the robot pose in the odometry frame at t)
+  // instead of on `pose`. Use one form for all the poses of a recording.
+  void add(double t, const Isometry3& pose, const Isometry3& odometry);
 
   // The kept poses decided so far (the last few may still be pending a direction decision).
   const ReferenceTrajectory& committed() const { return out_; }
@@ -67,6 +73,7 @@ class ReferencePathRecorder {
     Isometry3 pose = Isometry3::Identity();
     double s = 0;  // longitudinal travel
   };
+  void add_raw(double t, const Isometry3& pose, const Isometry3& motion);
   void decide();
   void start_segment(const Raw& r, bool next_id);
   void keep(const Raw& r);
@@ -78,6 +85,8 @@ class ReferencePathRecorder {
   int direction_ = 0;              // 0 until the first sustained motion decides it
   bool have_prev_ = false;
   Raw prev_, extreme_;
+  Isometry3 prev_motion_ = Isometry3::Identity();  // the pose s was measured on, at prev_
+  int motion_source_ = 0;                          // 0 undecided, 1 map poses, 2 odometry poses
   std::vector<Raw> pending_;
   std::size_t received_ = 0;
 };

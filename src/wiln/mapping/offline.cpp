@@ -86,18 +86,28 @@ OfflineResult build_map_offline(const ScanSource& source, std::shared_ptr<CellSt
 }
 
 OfflineResult build_map_offline(const ScanSource& scans, const std::filesystem::path& db, const std::string& name,
-                                const store::MapMetadata& metadata, const OfflineOptions& options, bool replace) {
+                                const store::MapMetadata& metadata, const OfflineOptions& options, bool replace,
+                                const CompleteMap& complete) {
   if (std::abs(metadata.cell_size - options.mapping.cell_size) > 1e-9) {
     std::ostringstream os;
     os << "build_map_offline: the map's cell size (" << metadata.cell_size << " m) differs from mapping.cell_size ("
        << options.mapping.cell_size << " m)";
     throw Error(os.str());
   }
+  // A replacement is built under a staging name and takes the old map's place only when complete: a build that
+  // fails (an unreadable scan, a registration that diverges, an interruption) leaves the old map as it was.
+  std::string building = name;
   {
-    store::MapDatabase database(db, store::MapDatabase::Access::ReadWrite);
-    database.create_map(name, metadata, replace);
+    store::MapDatabase database(db, store::MapDatabase::Access::ReadWrite, options.store);
+    if (replace && database.has_map(name)) building = store::MapDatabase::staging_name(name);
+    database.create_map(building, metadata, /*replace=*/building != name);
   }
-  return build_map_offline(scans, std::make_shared<DatabaseCellStorage>(db, name, true), options);
+  OfflineResult result =
+      build_map_offline(scans, std::make_shared<DatabaseCellStorage>(db, building, true, options.store), options);
+  store::MapDatabase database(db, store::MapDatabase::Access::ReadWrite, options.store);
+  if (complete) complete(database, building, result);
+  if (building != name) database.rename_map(building, name, /*replace=*/true);
+  return result;
 }
 
 }  // namespace wiln::mapping

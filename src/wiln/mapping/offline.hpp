@@ -41,6 +41,9 @@ struct OfflineOptions {
   // Registration uses a reference snapshot at most this many map updates old (0: the map as it is, built
   // synchronously for each scan: deterministic; larger values let snapshots build in the background).
   std::uint64_t reference_max_age = 0;
+  // The database's connection settings (the configuration's `store:` section: compression, synchronous,
+  // busy timeout), used by the overload that writes into a database file.
+  store::StoreOptions store;
   std::function<void(std::size_t scans_done)> progress;
 };
 
@@ -70,9 +73,12 @@ OfflineResult build_map_offline(const ScanSource& scans, std::shared_ptr<CellSto
                                 const OfflineOptions& options);
 // Into map `name` of the database file `db` (created when missing). The map is created with `metadata` (its
 // cell_size must equal options.mapping.cell_size); an existing map is refused unless `replace`. Throws
-// wiln::Error naming the problem.
+// wiln::Error naming the problem. A replacement is built under store::MapDatabase::staging_name(name) and
+// takes the old map's place in one transaction once built and `complete` (called with the database and the name
+// the map is built under: trajectories, metadata) has run: a build that fails leaves the old map as it was.
+using CompleteMap = std::function<void(store::MapDatabase&, const std::string& map, const OfflineResult&)>;
 OfflineResult build_map_offline(const ScanSource& scans, const std::filesystem::path& db, const std::string& name,
                                 const store::MapMetadata& metadata, const OfflineOptions& options,
-                                bool replace = false);
+                                bool replace = false, const CompleteMap& complete = {});
 
 }  // namespace wiln::mapping

@@ -614,6 +614,39 @@ void MapDatabase::remove_map(const std::string& name) {
   return_free_pages();
 }
 
+void MapDatabase::rename_map(const std::string& from, const std::string& to, bool replace) {
+  check_name("map", to);
+  require_writable("rename map '" + from + "'");
+  bool removed = false;
+  {
+    WriteTransaction tx(db_, name_, "renaming map '" + from + "' to '" + to + "'");
+    const std::int64_t id = map_id(from);  // throws for an unknown map, listing the known ones
+    std::optional<std::int64_t> old;
+    {
+      Query q(st_->map_id, name_, "renaming map '" + from + "'");
+      q.bind(1, std::string_view(to));
+      if (q.step()) old = q.i64(0);
+    }
+    if (old && *old == id) return;  // the same map: nothing to do (the transaction rolls back, unchanged)
+    if (old && !replace)
+      throw Error(name_ + ": cannot rename map '" + from + "' to '" + to + "': a map of that name exists already");
+    if (old) {
+      const std::string o = std::to_string(*old);
+      const std::string sql =
+          "DELETE FROM trajectory_poses WHERE trajectory_id IN (SELECT id FROM trajectories WHERE map_id = " + o +
+          "); DELETE FROM trajectories WHERE map_id = " + o + "; DELETE FROM cells WHERE map_id = " + o +
+          "; DELETE FROM map_metadata WHERE map_id = " + o + "; DELETE FROM maps WHERE id = " + o + ";";
+      detail::exec(db_, sql.c_str(), name_, "replacing map '" + to + "'");
+      removed = true;
+    }
+    Statement up(db_, "UPDATE maps SET name = ?1 WHERE id = ?2", name_);
+    Query q(up, name_, "renaming map '" + from + "'");
+    q.bind(1, std::string_view(to)).bind(2, id).run();
+    tx.commit();
+  }
+  if (removed) return_free_pages();
+}
+
 void MapDatabase::return_free_pages() {
   // After the commit: the operation has succeeded, whatever happens here. A vacuum that cannot run now (another
   // writer, a full disk) leaves the pages free inside the file, reused by the next writes.

@@ -118,6 +118,13 @@ class MapDatabase {
   MapInfo info(const std::string& name) const;  // throws for an unknown map, listing the known ones
   std::vector<MapInfo> maps() const;
   void remove_map(const std::string& name);
+  // Renames map `from` to `to` in one transaction. When `to` exists: throws unless replace, else removes it in
+  // that same transaction (so a replacement built under another name takes the old map's place atomically: a
+  // reader sees the old map or the new one, never neither).
+  void rename_map(const std::string& from, const std::string& to, bool replace = false);
+  // The name a replacement of map `name` is built under until it is complete (then rename_map(…, name, true)):
+  // a build or teach that fails or is interrupted leaves the old map as it was.
+  static std::string staging_name(const std::string& name) { return name + " (replacement in progress)"; }
   void set_metadata(const std::string& map, const std::string& key, const std::string& value);
 
   // Cells: a PointCloud with any descriptors, stored bit-exact (compressed, checksummed). Writing a key again

@@ -104,7 +104,10 @@ SweepRecord RepeatSession::process_sweep(PointCloud sweep) {
   }
   const double t = sweep.stamp;
   const auto t_ref = std::chrono::steady_clock::now();
-  auto reference = s.map->reference_at(s.localizer.lidar_pose(t));
+  // A gap in the prior at t (lost IMU messages) fails this sweep's localization below, with its cause ("deskew:"
+  // or "prior:"), as a localization failure; the map window stays where it was.
+  std::shared_ptr<const registration::Reference> reference;
+  if (s.localizer.integrator().trajectory().covers(t)) reference = s.map->reference_at(s.localizer.lidar_pose(t));
   rec.reference_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_ref).count();
   rec.localization = s.localizer.localize(sweep, std::move(reference));
   rec.local_map_points = s.map->local_points();

@@ -23,13 +23,15 @@ constexpr std::int64_t kCheckpointSweeps = 100;
 
 struct TeachSession::State {
   PipelineConfig config;
-  std::string name;
+  std::string final_name;  // the map's name when finished
   store::MapDatabase db;
+  std::string name;        // the name it is taught under (final_name, or its staging name when replacing one)
   Localizer localizer;
   mapping::Mapper mapper;
   control::ReferencePathRecorder recorder;
   std::int64_t sweeps = 0, rejected = 0, map_updates = 0;
   bool finished = false;
+  ReferenceTrajectory finished_path;  // what finish() decided, kept in case writing it fails
   // The path is recorded at the prior's rate (100 Hz), not once per sweep (12 cm apart at 1.25 m/s): d_ref =
   // 5 cm needs it. Poses between two sweeps take the map ← odometry correction interpolated between theirs.
   double recorded_until = -std::numeric_limits<double>::infinity();
@@ -43,11 +45,18 @@ struct TeachSession::State {
                                [](double v, const prior::StampedPose& p) { return v < p.t; });
     const prior::StampedPose c0{t0, Eigen::Quaterniond(previous_correction.linear()), previous_correction.translation()};
     const prior::StampedPose c1{t, Eigen::Quaterniond(correction.linear()), correction.translation()};
+    // The driving direction is decided on the odometry poses, which ICP's corrections do not move.
     for (; it != poses.end() && it->t < t; ++it) {
       const double f = std::isfinite(t0) && t > t0 ? (it->t - t0) / (t - t0) : 1.0;
-      recorder.add(it->t, prior::interpolate(c0, c1, f).isometry() * it->isometry());
+      const Isometry3 odometry = it->isometry();
+      recorder.add(it->t, prior::interpolate(c0, c1, f).isometry() * odometry, odometry);
     }
-    recorder.add(t, localizer.robot_pose(t));
+    // t itself may lie in a gap of the prior (lost IMU messages; that sweep failed with the cause): the path
+    // then goes on from the next pose the prior has.
+    if (localizer.integrator().trajectory().covers(t)) {
+      const Isometry3 odometry = localizer.integrator().trajectory().at(t);
+      recorder.add(t, correction * odometry, odometry);
+    }
     recorded_until = t;
     previous_correction = correction;
   }
@@ -55,17 +64,20 @@ struct TeachSession::State {
   State(const PipelineConfig& c, const std::filesystem::path& file, const std::string& n, store::MapMetadata meta,
         bool replace)
       : config(c),
-        name(n),
+        final_name(n),
         db(file, store::MapDatabase::Access::ReadWrite, c.store),
+        name(replace && db.has_map(n) ? store::MapDatabase::staging_name(n) : n),
         localizer(c.localizer),
-        mapper(c.mapping, create(db, file, n, meta, replace, c.store), mapping::MapMode::Teach),
+        mapper(c.mapping, create(db, file, name, meta, name != final_name, c.store), mapping::MapMode::Teach),
         recorder(c.recorder) {}
 
+  // A replacement is taught under MapDatabase::staging_name() and takes the old map's place only when finished:
+  // a teach that fails or is interrupted leaves the old map as it was (and keeps what it taught under that name).
   static std::shared_ptr<mapping::CellStorage> create(store::MapDatabase& db, const std::filesystem::path& file,
-                                                      const std::string& n, store::MapMetadata meta, bool replace,
+                                                      const std::string& n, store::MapMetadata meta, bool staging,
                                                       const store::StoreOptions& options) {
     meta.extra["complete"] = "false";
-    db.create_map(n, meta, replace);
+    db.create_map(n, meta, /*replace=*/staging);  // a staging map left by an earlier failed replacement goes
     return std::make_shared<mapping::DatabaseCellStorage>(file, n, /*writable=*/true, options);
   }
 
@@ -90,7 +102,7 @@ TeachSession::~TeachSession() {
     }
   };
   attempt([&] { s_->mapper.flush(); });
-  attempt([&] { s_->save_path(s_->recorder.committed()); });
+  attempt([&] { s_->save_path(s_->finished_path.empty() ? s_->recorder.committed() : s_->finished_path); });
   attempt([&] {
     s_->db.set_metadata(s_->name, "complete", "false");
     s_->db.set_metadata(s_->name, "interrupted_after_sweeps", std::to_string(s_->sweeps));
@@ -156,13 +168,15 @@ ReferenceTrajectory TeachSession::finish(const ExtraTrajectories& extra) {
   auto& s = *s_;
   if (s.finished) throw Error("teach: finish() called twice");
   s.mapper.flush();
-  ReferenceTrajectory path = s.recorder.finish();
+  s.finished_path = s.recorder.finish();  // (the recorder is empty now: the destructor saves this copy)
+  const ReferenceTrajectory& path = s.finished_path;
   s.save_path(path);
   if (extra)
     for (const auto& [n, traj] : extra(path)) s.db.write_trajectory(s.name, n, traj);
   s.db.set_metadata(s.name, "sweeps", std::to_string(s.sweeps));
   s.db.set_metadata(s.name, "rejected_sweeps", std::to_string(s.rejected));
   s.db.set_metadata(s.name, "complete", "true");
+  if (s.name != s.final_name) s.db.rename_map(s.name, s.final_name, /*replace=*/true);
   s.finished = true;
   return path;
 }

@@ -22,7 +22,9 @@ namespace wiln::teach_repeat {
 
 class TeachSession {
  public:
-  // Creates map `name` in `db` (refuses an existing name unless replace). Throws wiln::Error.
+  // Creates map `name` in `db` (refuses an existing name unless replace). Throws wiln::Error. A replacement is
+  // taught under store::MapDatabase::staging_name(name) and takes the old map's place in finish(), in one
+  // transaction: until then, and for good if the teach fails or is interrupted, the old map stays as it was.
   TeachSession(const PipelineConfig& config, const std::filesystem::path& db, const std::string& name,
                store::MapMetadata metadata, bool replace = false);
   ~TeachSession();  // without finish(): flushes what it can and leaves the map marked incomplete
