@@ -174,8 +174,8 @@ int run_build(const BuildArgs& a) {
     throw Error("map build: the scan names carry no time (cloud_<sec>_<nsec>), so scans match poses in sorted "
                 "order, but " + a.scans + " has " + std::to_string(files.size()) + " scans and " + a.poses +
                 " has " + std::to_string(poses.size()) + " poses");
-  if (!(a.max_gap > 0) || !(a.max_offset >= 0) || !std::isfinite(a.max_offset))  // (NaN fails both)
-    throw Error("map build: --max-gap must be > 0 and --max-offset ≥ 0 (finite)");
+  if (!(a.max_gap > 0) || !(a.max_offset >= 0))  // (NaN fails both; inf means no bound)
+    throw Error("map build: --max-gap must be > 0 and --max-offset ≥ 0");
   const PoseLookup lookup(poses, a.max_gap, a.max_offset);
   const Isometry3 T_robot_lidar = pipeline.localizer.prior.robot_to_lidar;
   prior::DeskewOptions deskew_options = pipeline.localizer.prior.deskew;
@@ -247,7 +247,7 @@ int run_build(const BuildArgs& a) {
   };
   // A replacement is built under a staging name and replaces the old map only when complete (offline.hpp).
   const bool replacing =
-      a.replace && std::filesystem::exists(a.db) &&
+      a.replace && std::filesystem::exists(a.db) && std::filesystem::file_size(a.db) > 0 &&  // (an empty file is new)
       store::MapDatabase(a.db, store::MapDatabase::Access::ReadOnly).has_map(a.name);
   const std::string building = replacing ? store::MapDatabase::staging_name(a.name) : a.name;
   // The poses as inserted, as the map's "scans" trajectory (robot frame, like a teach's "path"); then the map

@@ -5,6 +5,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <csignal>
 #include <filesystem>
 #include <fstream>
@@ -268,5 +269,7 @@ TEST(CliReplay, CtrlCDuringATeachKeepsWhatWasTaught) {
   EXPECT_TRUE(has(info, "interrupted_after_sweeps = ")) << info.text;
   std::smatch m;
   ASSERT_TRUE(std::regex_search(info.text, m, std::regex("points +([0-9][0-9 ]*)"))) << info.text;
-  EXPECT_GT(m[1].str().size(), 4u) << info.text;  // ≥ 10 000 points were kept
+  std::string digits = m[1].str();
+  digits.erase(std::remove(digits.begin(), digits.end(), ' '), digits.end());
+  EXPECT_GE(std::stoll(digits), 10000) << info.text;  // the sweeps mapped before the signal were kept
 }

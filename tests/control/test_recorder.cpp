@@ -174,10 +174,7 @@ TEST(Recorder, APersistentCorrectionBackwardsAt100HzIsNotAReversal) {
       const double ramp = std::clamp((t - 105.0) / 0.1, 0.0, 1.0);  // the correction, 0 → −0.45 m
       const Isometry3 odometry = from_xyz_rpy(xo, 0, 0.3, 0, 0, 0);
       const Isometry3 map = from_xyz_rpy(xo - 0.45 * ramp, 0, 0.3, 0, 0, 0);
-      if (with_odometry)
-        rec.add(t, map, odometry);
-      else
-        rec.add(t, map);
+      rec.add(t, map, with_odometry ? &odometry : nullptr);
     }
     return rec.finish();
   };
@@ -198,17 +195,41 @@ TEST(Recorder, APersistentCorrectionBackwardsAt100HzIsNotAReversal) {
   EXPECT_NEAR(r[k].pose.translation().x(), v * 8.0 - 0.45, 0.02);
 }
 
-TEST(Recorder, RefusesMixingPosesWithAndWithoutOdometry) {
-  ReferencePathRecorder a;
-  a.add(1.0, from_xyz_rpy(0, 0, 0, 0, 0, 0));
-  EXPECT_THROW(a.add(1.1, from_xyz_rpy(0.1, 0, 0, 0, 0, 0), from_xyz_rpy(0.1, 0, 0, 0, 0, 0)), Error);
+TEST(Recorder, OdometryVetoesOnlyWhereItIsGiven) {
+  // A correction 0.45 m back while the robot stands still (odometry given: it did not move) is no reversal;
+  // IMU-only poses (no odometry) still decide the direction and split real reversals on the map poses alone.
+  auto run = [](bool odometry_known, bool drive_back) {
+    ReferencePathRecorder rec;
+    for (int i = 0; i <= 1500; ++i) {
+      const double t = i / 100.0;
+      // Forwards 5 m in 4 s, stand 3 s (a correction 0.45 m back at 5 s), then forwards 4 m, or back 3 m.
+      double x = std::min(t, 4.0) * 1.25;
+      if (t > 7.0) x += (drive_back ? -1.0 : 1.0) * std::min(t - 7.0, 3.0);
+      const double corr = t > 5.0 ? -0.45 : 0.0;
+      const Isometry3 odo = from_xyz_rpy(x, 0, 0, 0, 0, 0);
+      rec.add(t, from_xyz_rpy(x + corr, 0, 0, 0, 0, 0), odometry_known ? &odo : nullptr);
+    }
+    return rec.finish();
+  };
+  EXPECT_EQ(count_segments(run(true, false)), 1);
+  EXPECT_EQ(count_segments(run(true, true)), 2);
+  // Without odometry the standing correction is a (short) reversal, as the map poses show it ...
+  EXPECT_GE(count_segments(run(false, false)), 2);
+  // ... and a real reversal is found on the map poses alone (the IMU-only teach).
+  const ReferenceTrajectory imu_only = run(false, true);
+  EXPECT_GE(count_segments(imu_only), 2);
+  EXPECT_EQ(imu_only.back().direction, -1);
+  EXPECT_NEAR(imu_only.back().pose.translation().x(), 5.0 - 0.45 - 3.0, 0.06);
+}
+
+TEST(Recorder, RejectsANonFiniteOdometryPose) {
   ReferencePathRecorder b;
-  b.add(1.0, from_xyz_rpy(0, 0, 0, 0, 0, 0), from_xyz_rpy(0, 0, 0, 0, 0, 0));
-  EXPECT_THROW(b.add(1.1, from_xyz_rpy(0.1, 0, 0, 0, 0, 0)), Error);
-  const double nan = std::nan("");
+  const Isometry3 ok = from_xyz_rpy(0, 0, 0, 0, 0, 0);
+  b.add(1.0, ok, &ok);
   Isometry3 bad = Isometry3::Identity();
-  bad.translation().x() = nan;
-  EXPECT_THROW(b.add(1.1, from_xyz_rpy(0.1, 0, 0, 0, 0, 0), bad), Error);
+  bad.translation().x() = std::nan("");
+  EXPECT_THROW(b.add(1.1, from_xyz_rpy(0.1, 0, 0, 0, 0, 0), &bad), Error);
+  b.add(1.2, from_xyz_rpy(0.2, 0, 0, 0, 0, 0));  // a pose without odometry may follow
 }
 
 TEST(Recorder, StartsBackwardsWithoutAOnePoseSegment) {

@@ -512,11 +512,15 @@ class Mapper {
                     static_cast<long long>(rejected));
       return reply(res, true, b);
     } catch (const std::exception& e) {
-      // The session's destructor keeps what was committed and marks the map incomplete.
+      // The session's destructor keeps what was committed and marks the map incomplete (a replacement: the
+      // staging map; the old map stays as it was).
+      const std::string stored = teach_->stored_name();
       teach_.reset();
       publish_status();
-      return reply(res, false, std::string(service) + ": " + e.what() + " (map '" + teach_name_ +
-                                   "' left marked incomplete)");
+      return reply(res, false, std::string(service) + ": " + e.what() +
+                                   (stored == teach_name_ ? " (map '" + teach_name_ + "' left marked incomplete)"
+                                                          : " (map '" + teach_name_ + "' unchanged; what was taught is in '" +
+                                                                stored + "', marked incomplete)"));
     }
   }
 

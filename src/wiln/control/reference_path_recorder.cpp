@@ -31,46 +31,39 @@ ReferencePathRecorder::ReferencePathRecorder(RecorderConfig config) : c_(config)
                 "turn_max_translation and smoothing_half_window ≥ 0");
 }
 
-void ReferencePathRecorder::add(double t, const Isometry3& pose) {
-  if (motion_source_ == 2)
-    throw Error("reference path recorder: pose at t = " + std::to_string(t) +
-                ": given without its odometry pose after poses with one");
-  motion_source_ = 1;
-  add_raw(t, pose, pose);
-}
+void ReferencePathRecorder::add(double t, const Isometry3& pose) { add(t, pose, nullptr); }
 
-void ReferencePathRecorder::add(double t, const Isometry3& pose, const Isometry3& odometry) {
-  if (motion_source_ == 1)
-    throw Error("reference path recorder: pose at t = " + std::to_string(t) +
-                ": given with an odometry pose after poses without one");
-  if (!odometry.matrix().allFinite())
-    throw Error("reference path recorder: pose at t = " + std::to_string(t) + ": non-finite odometry pose");
-  motion_source_ = 2;
-  add_raw(t, pose, odometry);
-}
-
-void ReferencePathRecorder::add_raw(double t, const Isometry3& pose, const Isometry3& motion) {
+void ReferencePathRecorder::add(double t, const Isometry3& pose, const Isometry3* odometry) {
   auto fail = [&](const std::string& what) {
     throw Error("reference path recorder: pose at t = " + std::to_string(t) + ": " + what);
   };
   if (!std::isfinite(t) || !pose.matrix().allFinite()) fail("non-finite time or pose");
+  if (odometry && !odometry->matrix().allFinite()) fail("non-finite odometry pose");
   const Eigen::Matrix3d R = pose.linear();
   if ((R.transpose() * R - Eigen::Matrix3d::Identity()).norm() > 1e-6 || R.determinant() < 0)
     fail("the rotation is not orthonormal");
   if (have_prev_ && !(t > prev_.t)) fail("time is not after the previous pose's (" + std::to_string(prev_.t) + ")");
   ++received_;
   Raw r{t, pose, 0.0};
-  if (have_prev_) {
-    // Longitudinal step in the previous robot frame: its sign is the driving direction.
-    r.s = prev_.s + (prev_motion_.linear().transpose() * (motion.translation() - prev_motion_.translation())).x();
-  } else {
-    extreme_ = r;  // the start: direction still undecided
+  // Longitudinal step in the previous robot frame: its sign is the driving direction.
+  auto step = [](const Isometry3& a, const Isometry3& b) { return (a.linear().transpose() * (b.translation() - a.translation())).x(); };
+  if (have_prev_) r.s = prev_.s + step(prev_.pose, pose);
+  if (odometry) {
+    const bool continues = have_prev_ && prev_.odometry_run >= 0;
+    r.odometry_run = continues ? prev_.odometry_run : odometry_runs_++;
+    r.so = continues ? prev_.so + step(prev_odometry_, *odometry) : 0.0;
+    prev_odometry_ = *odometry;
   }
+  if (!have_prev_) extreme_ = r;  // the start: direction still undecided
   prev_ = r;
-  prev_motion_ = motion;
   have_prev_ = true;
   pending_.push_back(r);
   decide();
+}
+
+bool ReferencePathRecorder::vetoed(const Raw& from, const Raw& to, int sign) const {
+  if (from.odometry_run < 0 || from.odometry_run != to.odometry_run) return false;
+  return sign * (to.so - from.so) < 0.5 * c_.direction_flip_distance;
 }
 
 // Decides pending poses: a pose at or beyond the farthest point in the current direction confirms the
@@ -82,7 +75,15 @@ void ReferencePathRecorder::decide() {
     const Raw& r = pending_[k];
     if (direction_ == 0) {
       if (std::abs(r.s - extreme_.s) >= c_.direction_flip_distance) {
-        direction_ = r.s > extreme_.s ? 1 : -1;
+        const int d = r.s > extreme_.s ? 1 : -1;
+        if (vetoed(extreme_, r, d)) {
+          // The map poses moved, the robot did not (a correction at the start): start again from here.
+          extreme_ = r;
+          pending_.erase(pending_.begin(), pending_.begin() + static_cast<std::ptrdiff_t>(k));
+          k = 1;  // pending_[0] is r
+          continue;
+        }
+        direction_ = d;
         start_segment(extreme_, false);
         k = 0;
         continue;
@@ -101,6 +102,16 @@ void ReferencePathRecorder::decide() {
     }
     beyond = -advance >= c_.direction_flip_distance ? beyond + 1 : 0;
     // Sustained: several scans in a row, so that one localization jump backwards (§6.1) is not a reversal.
+    if (beyond >= c_.direction_flip_poses && vetoed(extreme_, r, -direction_)) {
+      // The map poses went back, the odometry did not: a correction. The robot goes on in its direction from
+      // the corrected place (keep() records nothing until it passes the last kept pose again).
+      for (std::size_t j = 0; j <= k; ++j) keep(pending_[j]);
+      extreme_ = pending_[k];
+      pending_.erase(pending_.begin(), pending_.begin() + static_cast<std::ptrdiff_t>(k) + 1);
+      k = 0;
+      beyond = 0;
+      continue;
+    }
     if (beyond >= c_.direction_flip_poses) {
       direction_ = -direction_;
       start_segment(extreme_, true);  // the turning point ends one segment and starts the next

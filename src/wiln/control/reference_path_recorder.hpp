@@ -8,10 +8,13 @@
 // the farthest point reached in the current direction, in `direction_flip_poses` consecutive poses.
 // Localization noise (a few cm per scan) never adds up to that, a single jump backwards (§6.1) is one pose,
 // and the flip is placed where the robot really turned back (that farthest point), which starts the new
-// segment. When the caller also gives the pose in the odometry frame (the prior's dead reckoning, which ICP's
-// corrections never move), s is measured there: a correction that moves the map poses back for good (an
-// accepted ICP step along a corridor, §6.1) is not driving backwards however many poses follow it — the teach
-// records at the prior's 100 Hz, where "3 consecutive poses" is only 30 ms. Poses after that point wait (at most until the flip or a new farthest point decides them).
+// segment. s is measured on the given (map) poses, which an IMU-only prior (no wheel odometry: the odometry
+// frame does not translate) still moves. When the caller also gives the pose in the odometry frame — the prior's
+// dead reckoning with fresh wheel velocity, which ICP's corrections never move — it vetoes what the map poses
+// alone would decide: a direction change (or the first direction) needs the odometry to have gone at least half
+// the flip distance the same way since the farthest point. A correction that moves the map poses back for good
+// (an accepted ICP step along a corridor, §6.1; the teach records at the prior's 100 Hz, where "3 consecutive
+// poses" is only 30 ms) is then taken as forward motion from the corrected place.
 // Within a segment a pose is kept only when it lies ahead of the last kept one in the driving direction, so a
 // short correction backwards below the flip distance leaves no zig-zag in the path.
 //
@@ -54,9 +57,9 @@ class ReferencePathRecorder {
   // One localization result: time t (s, strictly increasing) and the robot pose 𝒢←ℛ. Throws wiln::Error on a
   // non-finite time or pose, a time not after the previous one, or a rotation that is not one.
   void add(double t, const Isometry3& pose);
-  // The same, with the driving direction measured on `odometry` (the robot pose in the odometry frame at t)
-  // instead of on `pose`. Use one form for all the poses of a recording.
-  void add(double t, const Isometry3& pose, const Isometry3& odometry);
+  // The same, with the robot pose in the odometry frame at t (null when the odometry is not informative then:
+  // no fresh wheel velocity): it vetoes direction changes the odometry does not show.
+  void add(double t, const Isometry3& pose, const Isometry3* odometry);
 
   // The kept poses decided so far (the last few may still be pending a direction decision).
   const ReferenceTrajectory& committed() const { return out_; }
@@ -71,9 +74,13 @@ class ReferencePathRecorder {
   struct Raw {
     double t = 0;
     Isometry3 pose = Isometry3::Identity();
-    double s = 0;  // longitudinal travel
+    double s = 0;  // longitudinal travel of the map poses
+    double so = 0;  // ... of the odometry poses, within one unbroken run of them (odometry_run)
+    std::int64_t odometry_run = -1;  // −1: no odometry pose
   };
-  void add_raw(double t, const Isometry3& pose, const Isometry3& motion);
+  // Whether the odometry contradicts a move of `sign` (±1) from `from` to `to`: both have odometry poses of one
+  // run, and it went less than half the flip distance that way.
+  bool vetoed(const Raw& from, const Raw& to, int sign) const;
   void decide();
   void start_segment(const Raw& r, bool next_id);
   void keep(const Raw& r);
@@ -85,8 +92,8 @@ class ReferencePathRecorder {
   int direction_ = 0;              // 0 until the first sustained motion decides it
   bool have_prev_ = false;
   Raw prev_, extreme_;
-  Isometry3 prev_motion_ = Isometry3::Identity();  // the pose s was measured on, at prev_
-  int motion_source_ = 0;                          // 0 undecided, 1 map poses, 2 odometry poses
+  Isometry3 prev_odometry_ = Isometry3::Identity();  // at prev_, when it had one
+  std::int64_t odometry_runs_ = 0;
   std::vector<Raw> pending_;
   std::size_t received_ = 0;
 };

@@ -53,6 +53,9 @@ class PriorIntegrator {
   bool stationary_start() const { return stationary_start_; }
   const IntegratorOptions& options() const { return opt_; }
   std::int64_t stale_wheel_steps() const { return stale_steps_; }
+  // Whether a wheel / body-velocity sample at most wheel_timeout old exists at t (the odometry frame then
+  // translates with the robot; without one the prior holds its position).
+  bool velocity_fresh(double t) const { return velocity_ && t - velocity_->t <= opt_.wheel_timeout; }
 
  private:
   void step(const ImuSample& s);

@@ -45,17 +45,20 @@ struct TeachSession::State {
                                [](double v, const prior::StampedPose& p) { return v < p.t; });
     const prior::StampedPose c0{t0, Eigen::Quaterniond(previous_correction.linear()), previous_correction.translation()};
     const prior::StampedPose c1{t, Eigen::Quaterniond(correction.linear()), correction.translation()};
-    // The driving direction is decided on the odometry poses, which ICP's corrections do not move.
+    // With fresh wheel odometry the odometry poses (which ICP's corrections do not move) veto direction
+    // changes the map poses alone would record; an IMU-only prior holds its position: no veto then.
+    const bool odometry_informative = localizer.integrator().velocity_fresh(t);
     for (; it != poses.end() && it->t < t; ++it) {
       const double f = std::isfinite(t0) && t > t0 ? (it->t - t0) / (t - t0) : 1.0;
       const Isometry3 odometry = it->isometry();
-      recorder.add(it->t, prior::interpolate(c0, c1, f).isometry() * odometry, odometry);
+      recorder.add(it->t, prior::interpolate(c0, c1, f).isometry() * odometry,
+                   odometry_informative ? &odometry : nullptr);
     }
     // t itself may lie in a gap of the prior (lost IMU messages; that sweep failed with the cause): the path
     // then goes on from the next pose the prior has.
     if (localizer.integrator().trajectory().covers(t)) {
       const Isometry3 odometry = localizer.integrator().trajectory().at(t);
-      recorder.add(t, correction * odometry, odometry);
+      recorder.add(t, correction * odometry, odometry_informative ? &odometry : nullptr);
     }
     recorded_until = t;
     previous_correction = correction;
@@ -119,6 +122,7 @@ bool TeachSession::started() const { return s_->localizer.initialized(); }
 Isometry3 TeachSession::robot_pose(double t) const { return s_->localizer.robot_pose(t); }
 std::shared_ptr<const registration::Reference> TeachSession::local_reference() const { return s_->mapper.reference(); }
 const ReferenceTrajectory& TeachSession::path_so_far() const { return s_->recorder.committed(); }
+const std::string& TeachSession::stored_name() const { return s_->name; }
 std::int64_t TeachSession::sweeps() const { return s_->sweeps; }
 std::int64_t TeachSession::rejected_sweeps() const { return s_->rejected; }
 

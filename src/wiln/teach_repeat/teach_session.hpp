@@ -3,7 +3,8 @@
 // inserted into it (ρ, normals, dynamic filter), and the voxel manager moves cells between RAM and the map
 // database; the robot poses are kept every d_ref as the reference path. Everything reaches the database as it
 // goes: an interrupted teach (crash, kill, exception) keeps every committed cell and the path recorded so far,
-// and the map's metadata says the teach did not finish ("complete: false").
+// and the map's metadata says the teach did not finish ("complete: false"); a teach replacing a map does all
+// that under a staging name and leaves the old map as it was (store::MapDatabase::staging_name).
 #include <filesystem>
 #include <functional>
 #include <memory>
@@ -53,6 +54,9 @@ class TeachSession {
   std::shared_ptr<const registration::Reference> local_reference() const;
   // Path so far (decided poses).
   const ReferenceTrajectory& path_so_far() const;
+  // The name the map is taught under in the database: the given one, or its staging name while it replaces a
+  // map of that name (until finish() renames it).
+  const std::string& stored_name() const;
   std::int64_t sweeps() const;
   std::int64_t rejected_sweeps() const;
 
