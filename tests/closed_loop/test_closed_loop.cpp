@@ -118,17 +118,21 @@ std::vector<double> cross_track_disagreement(const analysis::RunSeries& series) 
   return d;
 }
 
+// Another drive of the taught road (other sensor noise, other operator steering), recorded to f.dir / name.
+sim::DriveSummary record_drive(test::TaughtRoad& f, double duration, std::uint64_t seed, const std::string& name) {
+  sim::DriveOptions d;
+  d.path = "C";
+  d.duration = duration;  // the first 2 s at rest
+  d.seed = seed;
+  return sim::run_drive(f.world, f.sim, d, f.dir / name);
+}
+
 }  // namespace
 
 TEST(ClosedLoop, LocalizationReplayOfARecordedDriveMatchesTheTruth) {
   auto& f = fixture();
-  // Another drive of the same road (other sensor noise, other operator steering), recorded to disk.
-  sim::DriveOptions d;
-  d.path = "C";
-  d.duration = 16;  // 2 s at rest, ≈ 15 m of road
-  d.seed = 5;
   const fs::path rec = f.dir / "recorded_drive";
-  const auto drive = sim::run_drive(f.world, f.sim, d, rec);
+  const auto drive = record_drive(f, 16, 5, "recorded_drive");  // ≈ 15 m of road
   ASSERT_GT(drive.sweeps, 150);
 
   const auto manifest = closed_loop::read_recording_manifest(rec);
@@ -173,12 +177,8 @@ TEST(ClosedLoop, LocalizationReplayOfARecordedDriveMatchesTheTruth) {
 // sweeps.csv, no summary).
 TEST(ClosedLoop, AnImuGapFailsTheSweepsItCoversNotTheRun) {
   auto& f = fixture();
-  sim::DriveOptions d;
-  d.path = "C";
-  d.duration = 9;  // 2 s at rest, ≈ 8 m of road
-  d.seed = 6;
   const fs::path rec = f.dir / "gap_drive";
-  const auto drive = sim::run_drive(f.world, f.sim, d, rec);
+  const auto drive = record_drive(f, 9, 6, "gap_drive");  // ≈ 8 m of road
   ASSERT_GT(drive.sweeps, 80);
   // Drop the IMU messages of 5.03 … 5.15 s.
   {

@@ -290,7 +290,10 @@ TEST(FastPaths, IcpWithFastPathsLandsWhereThePlainChainLands) {
         EXPECT_LT(d.translation, 1e-5);
         EXPECT_LT(d.rotation, 1e-6);
         EXPECT_EQ(rf.iterations, rp.iterations);
-        EXPECT_EQ(rf.pairs, rp.pairs);
+        // The pairs agree up to neighbours within float rounding of d_max: the cache re-ranks with its own
+        // distance arithmetic, nanoflann with its own (seed 801758417833603062: 95 542 vs 95 541 pairs).
+        EXPECT_LE(std::abs(static_cast<double>(rf.pairs) - static_cast<double>(rp.pairs)),
+                  1e-4 * static_cast<double>(rp.pairs));
       } else {
         // |ef − ep| ≤ d (triangle inequality), so this also bounds how much worse than the plain chain the fast
         // one can land. Over 120 fresh-seeded trials d was 0.21 mm median, 0.94 mm max; ef − ep ranged over

@@ -71,6 +71,14 @@ bool ReferencePathRecorder::vetoed(const Raw& from, const Raw& to, int sign) con
 void ReferencePathRecorder::decide() {
   std::size_t k = 0;
   int beyond = 0;  // consecutive pending poses at least the flip distance back
+  // Pending poses 0 … k are motion in the current direction: keep them, pending_[k] is the farthest point.
+  auto confirm_through = [&](std::size_t last) {
+    for (std::size_t j = 0; j <= last; ++j) keep(pending_[j]);
+    extreme_ = pending_[last];
+    pending_.erase(pending_.begin(), pending_.begin() + static_cast<std::ptrdiff_t>(last) + 1);
+    k = 0;
+    beyond = 0;
+  };
   while (k < pending_.size()) {
     const Raw& r = pending_[k];
     if (direction_ == 0) {
@@ -93,11 +101,7 @@ void ReferencePathRecorder::decide() {
     }
     const double advance = direction_ * (r.s - extreme_.s);
     if (advance >= 0) {
-      for (std::size_t j = 0; j <= k; ++j) keep(pending_[j]);
-      extreme_ = pending_[k];
-      pending_.erase(pending_.begin(), pending_.begin() + static_cast<std::ptrdiff_t>(k) + 1);
-      k = 0;
-      beyond = 0;
+      confirm_through(k);
       continue;
     }
     beyond = -advance >= c_.direction_flip_distance ? beyond + 1 : 0;
@@ -105,11 +109,7 @@ void ReferencePathRecorder::decide() {
     if (beyond >= c_.direction_flip_poses && vetoed(extreme_, r, -direction_)) {
       // The map poses went back, the odometry did not: a correction. The robot goes on in its direction from
       // the corrected place (keep() records nothing until it passes the last kept pose again).
-      for (std::size_t j = 0; j <= k; ++j) keep(pending_[j]);
-      extreme_ = pending_[k];
-      pending_.erase(pending_.begin(), pending_.begin() + static_cast<std::ptrdiff_t>(k) + 1);
-      k = 0;
-      beyond = 0;
+      confirm_through(k);
       continue;
     }
     if (beyond >= c_.direction_flip_poses) {

@@ -515,12 +515,7 @@ void MapDatabase::create_map(const std::string& name, const MapMetadata& metadat
     if (old && !replace)
       throw Error(name_ + ": a map named '" + name + "' exists already (replace it explicitly, or choose another name)");
     if (old) {
-      const std::string id = std::to_string(*old);
-      const std::string sql =
-          "DELETE FROM trajectory_poses WHERE trajectory_id IN (SELECT id FROM trajectories WHERE map_id = " + id +
-          "); DELETE FROM trajectories WHERE map_id = " + id + "; DELETE FROM cells WHERE map_id = " + id +
-          "; DELETE FROM map_metadata WHERE map_id = " + id + "; DELETE FROM maps WHERE id = " + id + ";";
-      detail::exec(db_, sql.c_str(), name_, "replacing map '" + name + "'");
+      delete_map_rows(*old, "replacing map '" + name + "'");
       removed = true;
     }
     Statement ins(db_, "INSERT INTO maps(name, cell_size, sensor, config_yaml, created_utc) VALUES (?1, ?2, ?3, ?4, ?5)",
@@ -603,12 +598,7 @@ void MapDatabase::remove_map(const std::string& name) {
   require_writable("remove map '" + name + "'");
   {
     WriteTransaction tx(db_, name_, "removing map '" + name + "'");
-    const std::string id = std::to_string(map_id(name));
-    const std::string sql =
-        "DELETE FROM trajectory_poses WHERE trajectory_id IN (SELECT id FROM trajectories WHERE map_id = " + id +
-        "); DELETE FROM trajectories WHERE map_id = " + id + "; DELETE FROM cells WHERE map_id = " + id +
-        "; DELETE FROM map_metadata WHERE map_id = " + id + "; DELETE FROM maps WHERE id = " + id + ";";
-    detail::exec(db_, sql.c_str(), name_, "removing map '" + name + "'");
+    delete_map_rows(map_id(name), "removing map '" + name + "'");
     tx.commit();
   }
   return_free_pages();
@@ -631,12 +621,7 @@ void MapDatabase::rename_map(const std::string& from, const std::string& to, boo
     if (old && !replace)
       throw Error(name_ + ": cannot rename map '" + from + "' to '" + to + "': a map of that name exists already");
     if (old) {
-      const std::string o = std::to_string(*old);
-      const std::string sql =
-          "DELETE FROM trajectory_poses WHERE trajectory_id IN (SELECT id FROM trajectories WHERE map_id = " + o +
-          "); DELETE FROM trajectories WHERE map_id = " + o + "; DELETE FROM cells WHERE map_id = " + o +
-          "; DELETE FROM map_metadata WHERE map_id = " + o + "; DELETE FROM maps WHERE id = " + o + ";";
-      detail::exec(db_, sql.c_str(), name_, "replacing map '" + to + "'");
+      delete_map_rows(*old, "replacing map '" + to + "'");
       removed = true;
     }
     Statement up(db_, "UPDATE maps SET name = ?1 WHERE id = ?2", name_);
@@ -645,6 +630,15 @@ void MapDatabase::rename_map(const std::string& from, const std::string& to, boo
     tx.commit();
   }
   if (removed) return_free_pages();
+}
+
+void MapDatabase::delete_map_rows(std::int64_t map, const std::string& what) {
+  const std::string id = std::to_string(map);  // an integer: no SQL built from text
+  const std::string sql =
+      "DELETE FROM trajectory_poses WHERE trajectory_id IN (SELECT id FROM trajectories WHERE map_id = " + id +
+      "); DELETE FROM trajectories WHERE map_id = " + id + "; DELETE FROM cells WHERE map_id = " + id +
+      "; DELETE FROM map_metadata WHERE map_id = " + id + "; DELETE FROM maps WHERE id = " + id + ";";
+  detail::exec(db_, sql.c_str(), name_, what);
 }
 
 void MapDatabase::return_free_pages() {

@@ -169,6 +169,8 @@ class MapDatabase {
 
  private:
   void return_free_pages();  // PRAGMA incremental_vacuum after a removal; failure is harmless and ignored
+  // Deletes map `id` with its cells, trajectories and metadata; inside the caller's write transaction.
+  void delete_map_rows(std::int64_t id, const std::string& what);
   void open();
   void identify_and_prepare();
   void initialize_schema();
