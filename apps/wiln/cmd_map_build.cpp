@@ -246,10 +246,11 @@ int run_build(const BuildArgs& a) {
     show(done);
   };
   // A replacement is built under a staging name and replaces the old map only when complete (offline.hpp).
-  const bool replacing =
-      a.replace && std::filesystem::exists(a.db) && std::filesystem::file_size(a.db) > 0 &&  // (an empty file is new)
-      store::MapDatabase(a.db, store::MapDatabase::Access::ReadOnly).has_map(a.name);
-  const std::string building = replacing ? store::MapDatabase::staging_name(a.name) : a.name;
+  const std::string building =
+      a.replace && std::filesystem::exists(a.db) && std::filesystem::file_size(a.db) > 0  // (an empty file is new)
+          ? store::MapDatabase(a.db, store::MapDatabase::Access::ReadOnly).name_to_build(a.name, true)
+          : a.name;
+  const bool replacing = building != a.name;
   // The poses as inserted, as the map's "scans" trajectory (robot frame, like a teach's "path"); then the map
   // is complete.
   auto complete = [&](store::MapDatabase& db, const std::string& map, const mapping::OfflineResult& res) {

@@ -96,10 +96,10 @@ OfflineResult build_map_offline(const ScanSource& scans, const std::filesystem::
   }
   // A replacement is built under a staging name and takes the old map's place only when complete: a build that
   // fails (an unreadable scan, a registration that diverges, an interruption) leaves the old map as it was.
-  std::string building = name;
+  std::string building;
   {
     store::MapDatabase database(db, store::MapDatabase::Access::ReadWrite, options.store);
-    if (replace && database.has_map(name)) building = store::MapDatabase::staging_name(name);
+    building = database.name_to_build(name, replace);
     database.create_map(building, metadata, /*replace=*/building != name);
   }
   OfflineResult result =

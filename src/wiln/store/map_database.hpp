@@ -125,6 +125,10 @@ class MapDatabase {
   // The name a replacement of map `name` is built under until it is complete (then rename_map(…, name, true)):
   // a build or teach that fails or is interrupted leaves the old map as it was.
   static std::string staging_name(const std::string& name) { return name + " (replacement in progress)"; }
+  // The name a build or teach of map `name` writes under: its staging name when it replaces an existing map.
+  std::string name_to_build(const std::string& name, bool replace) const {
+    return replace && has_map(name) ? staging_name(name) : name;
+  }
   void set_metadata(const std::string& map, const std::string& key, const std::string& value);
 
   // Cells: a PointCloud with any descriptors, stored bit-exact (compressed, checksummed). Writing a key again

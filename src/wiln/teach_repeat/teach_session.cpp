@@ -69,7 +69,7 @@ struct TeachSession::State {
       : config(c),
         final_name(n),
         db(file, store::MapDatabase::Access::ReadWrite, c.store),
-        name(replace && db.has_map(n) ? store::MapDatabase::staging_name(n) : n),
+        name(db.name_to_build(n, replace)),
         localizer(c.localizer),
         mapper(c.mapping, create(db, file, name, meta, name != final_name, c.store), mapping::MapMode::Teach),
         recorder(c.recorder) {}
