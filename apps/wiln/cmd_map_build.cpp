@@ -3,7 +3,7 @@
 // Scans are the point-cloud files of one folder (any format io::read_cloud reads), matched to the poses of a
 // TUM file either by the time in their names (`cloud_<sec>_<nsec>.<ext>`, as norlab_icp_mapper writes them:
 // the pose is interpolated at that time, SE(3) slerp/lerp) or, when no name carries a time, one pose per file
-// in sorted name order. Poses are T_map_robot; the configuration's lidar extrinsic (prior.extrinsics.
+// natural name order (digit runs compared as numbers: scan_2 before scan_10). Poses are T_map_robot; the configuration's lidar extrinsic (prior.extrinsics.
 // robot_to_lidar, identity by default, so sensor poses work as they are) gives T_map_sensor. Scans with
 // per-point times can be deskewed with the same trajectory (--deskew). With --register each scan is refined by
 // ICP against the local map first (mapping::build_map_offline). The poses as inserted are stored with the map
@@ -63,6 +63,35 @@ std::optional<ScanFile> parse_stamp(const std::filesystem::path& p) {
   return f;
 }
 
+// Natural order of file names: runs of digits compare as numbers (scan_2 < scan_10, as a person numbering scans
+// means them; plain string order would put scan_10 between scan_1 and scan_2 and pair it with the wrong pose).
+// Equal numbers with different zero padding, and everything else, fall back to plain string order.
+bool natural_less(const std::string& a, const std::string& b) {
+  const auto digit = [](char c) { return c >= '0' && c <= '9'; };
+  std::size_t i = 0, j = 0;
+  while (i < a.size() && j < b.size()) {
+    if (digit(a[i]) && digit(b[j])) {
+      std::size_t ie = i, je = j;
+      while (ie < a.size() && digit(a[ie])) ++ie;
+      while (je < b.size() && digit(b[je])) ++je;
+      std::size_t is = i, js = j;  // skip leading zeros, then the longer run is the larger number
+      while (is + 1 < ie && a[is] == '0') ++is;
+      while (js + 1 < je && b[js] == '0') ++js;
+      if (ie - is != je - js) return ie - is < je - js;
+      const int c = a.compare(is, ie - is, b, js, je - js);
+      if (c != 0) return c < 0;
+      i = ie;
+      j = je;
+    } else {
+      if (a[i] != b[j]) return static_cast<unsigned char>(a[i]) < static_cast<unsigned char>(b[j]);
+      ++i;
+      ++j;
+    }
+  }
+  if (a.size() - i != b.size() - j) return a.size() - i < b.size() - j;
+  return a < b;
+}
+
 std::vector<ScanFile> list_scans(const std::filesystem::path& dir) {
   std::error_code ec;
   if (!std::filesystem::is_directory(dir, ec))
@@ -82,7 +111,9 @@ std::vector<ScanFile> list_scans(const std::filesystem::path& dir) {
   if (ec) throw wiln::Error("map build: cannot list " + dir.string() + ": " + ec.message());
   if (files.empty())
     throw wiln::Error("map build: no point-cloud file (.ply .pcd .vtk .csv .txt .bin) in " + dir.string());
-  std::sort(files.begin(), files.end());
+  std::sort(files.begin(), files.end(), [](const std::filesystem::path& x, const std::filesystem::path& y) {
+    return natural_less(x.filename().string(), y.filename().string());
+  });
   std::vector<ScanFile> out;
   std::size_t stamped = 0;
   for (const auto& f : files) {
@@ -94,7 +125,7 @@ std::vector<ScanFile> list_scans(const std::filesystem::path& dir) {
     const auto it = std::find_if(out.begin(), out.end(), [](const ScanFile& s) { return !s.stamp; });
     throw wiln::Error("map build: " + std::to_string(stamped) + " of " + std::to_string(out.size()) +
                       " scan names carry a time (cloud_<sec>_<nsec>) but " + it->path.filename().string() +
-                      " does not: name every scan that way, or none (then poses match in sorted order)");
+                      " does not: name every scan that way, or none (then poses match in natural name order)");
   }
   if (stamped != 0) {
     std::sort(out.begin(), out.end(),
@@ -171,8 +202,8 @@ int run_build(const BuildArgs& a) {
   const std::vector<io::StampedTransform> poses = io::read_tum(a.poses);
   const bool by_name = files.front().stamp.has_value();
   if (!by_name && files.size() != poses.size())
-    throw Error("map build: the scan names carry no time (cloud_<sec>_<nsec>), so scans match poses in sorted "
-                "order, but " + a.scans + " has " + std::to_string(files.size()) + " scans and " + a.poses +
+    throw Error("map build: the scan names carry no time (cloud_<sec>_<nsec>), so scans match poses in natural "
+                "name order (scan_2 before scan_10), but " + a.scans + " has " + std::to_string(files.size()) + " scans and " + a.poses +
                 " has " + std::to_string(poses.size()) + " poses");
   if (!(a.max_gap > 0) || !(a.max_offset >= 0))  // (NaN fails both; inf means no bound)
     throw Error("map build: --max-gap must be > 0 and --max-offset ≥ 0");
@@ -185,10 +216,14 @@ int run_build(const BuildArgs& a) {
   // Every scan's time: from its name, else its pose's.
   std::vector<double> times(files.size());
   for (std::size_t i = 0; i < files.size(); ++i) times[i] = by_name ? *files[i].stamp : poses[i].t;
-  // Check every match before reading a single cloud: a bad pair is found in seconds, not after an hour.
-  if (!a.deskew)
+  // Check every match before reading a single cloud: a bad pair is found in seconds, not after an hour. With
+  // --deskew a scan needs poses over its whole sweep, which only its points' times tell: the first and the last
+  // scans (where a trajectory that stops at a scan's stamp runs short) are read and deskewed once here, the others
+  // are checked at their stamps.
+  const std::size_t last = files.size() - 1;
+  if (by_name)
     for (std::size_t i = 0; i < files.size(); ++i)
-      if (by_name) (void)lookup.at(times[i], files[i].path.filename().string());
+      if (!a.deskew || (i != 0 && i != last)) (void)lookup.at(times[i], files[i].path.filename().string());
 
   mapping::OfflineOptions o;
   o.mapping = pipeline.mapping;
@@ -203,31 +238,48 @@ int run_build(const BuildArgs& a) {
     bar.update(static_cast<double>(done) / static_cast<double>(files.size()),
                std::to_string(done) + "/" + std::to_string(files.size()) + " scans");
   };
-  const mapping::ScanSource source = [&]() -> std::optional<mapping::OfflineScan> {
-    if (next == files.size()) return std::nullopt;
-    const std::size_t i = next++;
+  // Scan i read, deskewed and posed; `t` = the time of the pose it is in (deskewed: the reference time).
+  struct Loaded {
+    mapping::OfflineScan scan;
+    double t = 0;
+    std::int64_t dropped = 0;
+    bool deskewed = false;
+  };
+  const auto load = [&](std::size_t i) {
     const std::string name = files[i].path.filename().string();
     io::ReadStats rs;
-    mapping::OfflineScan s;
-    s.cloud = io::read_cloud(files[i].path, {}, &rs);
-    dropped += rs.dropped();
-    if (s.cloud.empty()) throw Error("map build: scan " + name + " has no valid point");
-    s.cloud.stamp = times[i];
-    double t = times[i];
+    Loaded l;
+    l.scan.cloud = io::read_cloud(files[i].path, {}, &rs);
+    l.dropped = rs.dropped();
+    if (l.scan.cloud.empty()) throw Error("map build: scan " + name + " has no valid point");
+    l.scan.cloud.stamp = times[i];
+    l.t = times[i];
     if (a.deskew) {
       try {
-        const prior::DeskewReport d = deskewer.apply(s.cloud, lookup.trajectory());
+        const prior::DeskewReport d = deskewer.apply(l.scan.cloud, lookup.trajectory());
         if (d.deskewed) {
-          ++deskewed;
-          t = d.reference_time;
+          l.deskewed = true;
+          l.t = d.reference_time;
         }
       } catch (const Error& e) {
         throw Error("map build: cannot deskew scan " + name + ": " + e.what());
       }
     }
-    s.T_map_sensor = (by_name || a.deskew ? lookup.at(t, name) : poses[i].pose) * T_robot_lidar;
-    times[i] = t;  // the time of the pose the scan is in (deskewed: the reference time): its trajectory's and report's
-    return s;
+    l.scan.T_map_sensor = (by_name || a.deskew ? lookup.at(l.t, name) : poses[i].pose) * T_robot_lidar;
+    return l;
+  };
+  if (a.deskew) {
+    (void)load(0);
+    if (last != 0) (void)load(last);
+  }
+  const mapping::ScanSource source = [&]() -> std::optional<mapping::OfflineScan> {
+    if (next == files.size()) return std::nullopt;
+    const std::size_t i = next++;
+    Loaded l = load(i);
+    dropped += l.dropped;
+    deskewed += l.deskewed;
+    times[i] = l.t;  // the time of the pose the scan is in: its trajectory's and report's
+    return std::move(l.scan);
   };
 
   store::MapMetadata meta;
@@ -308,7 +360,7 @@ const wiln::cli::MapRegistrar reg{{"build", [](CLI::App& map, int& exit_code) {
   auto a = std::make_shared<BuildArgs>();
   CLI::App* sub = map.add_subcommand(
       "build", "Build a map from scans and poses: scans matched to a TUM file by the time in their names "
-               "(cloud_<sec>_<nsec>.vtk) or else in sorted order; --register refines each by ICP first");
+               "(cloud_<sec>_<nsec>.vtk) or else in natural name order (scan_2 before scan_10); --register refines each by ICP first");
   sub->add_option("--scans", a->scans, "Folder of point-cloud files (.ply .pcd .vtk .csv .txt .bin)")->required();
   sub->add_option("--poses", a->poses, "TUM file of robot poses T_map_robot (t x y z qx qy qz qw)")->required();
   sub->add_option("--db", a->db, "Map database file (created when missing)")->required();

@@ -1,5 +1,5 @@
 // `wiln map build` end to end: scans of a known scene matched to poses by the time in their names (poses at
-// another rate, interpolated) or in sorted order; --register correcting drifting poses; every bad input refused
+// another rate, interpolated) or in natural name order; --register correcting drifting poses; every bad input refused
 // with a message naming it; norlab_icp_mapper's real scans.
 #include <gtest/gtest.h>
 
@@ -60,7 +60,7 @@ struct Drive {
       const PointCloud c = test::scan_scene(scene, truth_at(t), rng);
       const std::int64_t nsec = std::llround(t * 1e9);
       const std::string name = stamped_names ? "cloud_" + std::to_string(kSec) + "_" + std::to_string(nsec) + ".ply"
-                                             : "scan_" + std::string(1, static_cast<char>('a' + i)) + ".ply";
+                                             : "scan_" + std::to_string(i + 1) + ".ply";  // (natural order)
       io::write_cloud(scans / name, c);
     }
     std::string tum;
@@ -322,6 +322,63 @@ TEST(CliMapBuild, DeskewedScansStoreThePoseOfTheirReferenceTime) {
     EXPECT_NEAR(tr[i].t, static_cast<double>(kSec) + d.times[i] + 0.05, 1e-6) << i;
     EXPECT_LT((tr[i].pose.translation() - truth_at(d.times[i] + 0.05).translation()).norm(), 1e-3) << i;
   }
+}
+
+TEST(CliMapBuild, NumberedScansMatchPosesInNaturalOrder) {
+  // scan_1 … scan_11: in string order scan_10 and scan_11 would come between scan_1 and scan_2 and take the
+  // poses of scans 2 and 3. The report lists the files in the order they were matched.
+  const Drive d(11, 0.0, false);
+  const auto report = d.dir / "report.csv";
+  const Out o = wiln_run(d.args("--report " + report.string()));
+  ASSERT_EQ(o.status, 0) << o.text;
+  EXPECT_TRUE(has(o, "matched in order")) << o.text;
+  std::ifstream f(report);
+  std::string line;
+  std::getline(f, line);
+  for (int i = 0; i < 11; ++i) {
+    ASSERT_TRUE(std::getline(f, line)) << i;
+    EXPECT_EQ(line.substr(0, line.find(',', line.find(',') + 1)), std::to_string(i) + ",scan_" + std::to_string(i + 1) + ".ply");
+  }
+  // The same map as from zero-padded names (scan_01 …), whose string order is already the right one.
+  const auto padded = d.dir / "padded";
+  std::filesystem::create_directories(padded);
+  for (int i = 1; i <= 11; ++i)
+    std::filesystem::copy_file(d.scans / ("scan_" + std::to_string(i) + ".ply"),
+                               padded / ((i < 10 ? "scan_0" : "scan_") + std::to_string(i) + ".ply"));
+  const auto db2 = d.dir / "padded.wiln";
+  ASSERT_EQ(wiln_run("map build --scans " + padded.string() + " --poses " + d.poses.string() + " --db " +
+                     db2.string() + " --name yard --quiet")
+                .status,
+            0);
+  store::MapDatabase a(d.db, store::MapDatabase::Access::ReadOnly), b(db2, store::MapDatabase::Access::ReadOnly);
+  EXPECT_EQ(a.info("yard").points, b.info("yard").points);
+  EXPECT_EQ(a.info("yard").cells, b.info("yard").cells);
+  EXPECT_EQ(a.info("yard").bytes, b.info("yard").bytes);
+}
+
+TEST(CliMapBuild, ADeskewThatRunsOutOfPosesFailsBeforeBuilding) {
+  // Per-point times 0 … 50 ms after each stamp, poses ending at the last scan's stamp: the last sweep cannot be
+  // deskewed. That is found before the first scan is inserted, not after every other scan is in.
+  const Drive d(3, 0.0);
+  for (const auto& e : std::filesystem::directory_iterator(d.scans)) {
+    PointCloud c = io::read_cloud(e.path());
+    auto& time = c.add_descriptor(descriptor::kTime, 1);
+    for (Eigen::Index i = 0; i < c.size(); ++i) time(0, i) = 0.05f * static_cast<float>(i) / static_cast<float>(c.size() - 1);
+    io::write_cloud(e.path(), c);
+  }
+  std::string tum;
+  for (int k = 0; k <= 5; ++k) tum += tum_line(static_cast<double>(kSec) + 0.05 * k, truth_at(0.05 * k));
+  io::write_text_atomic(d.poses, tum);
+  const Out o = wiln_run(d.args("--deskew"));
+  EXPECT_EQ(o.status, 2) << o.text;
+  EXPECT_TRUE(has(o, "cannot deskew scan cloud_1690000000_250000000.ply")) << o.text;
+  EXPECT_FALSE(std::filesystem::exists(d.db)) << "nothing is written before the ends of the drive are covered";
+  // With poses to the end of the last sweep it builds.
+  tum += tum_line(static_cast<double>(kSec) + 0.30, truth_at(0.30));
+  io::write_text_atomic(d.poses, tum);
+  const Out ok = wiln_run(d.args("--deskew"));
+  EXPECT_EQ(ok.status, 0) << ok.text;
+  EXPECT_TRUE(has(ok, "deskewed 3 of 3 scans")) << ok.text;
 }
 
 TEST(CliMapBuild, ScanFilesAreNeverLeftOutSilently) {

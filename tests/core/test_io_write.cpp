@@ -2,6 +2,8 @@
 // every descriptor; writes are atomic (no temporary left behind, failure leaves the old file untouched).
 #include <gtest/gtest.h>
 
+#include <fstream>
+
 #include "test_io_helpers.hpp"
 #include "test_support.hpp"
 #include "wiln/core/io/io.hpp"
@@ -140,6 +142,31 @@ TEST(IoWrite, AtomicReplaceAndFailureLeavesNoPartialFile) {
   std::filesystem::create_directory(dir / "d.pcd" / "x");
   test::expect_file_error([&] { io::write_cloud(dir / "d.pcd", a); });
   expect_no_temporaries(dir.path);
+}
+
+TEST(IoWrite, CommitFileMovesAFinishedFileIntoPlace) {
+  test::TempDir dir;
+  const auto tmp = dir / ".t.tmp", target = dir / "t.txt";
+  {
+    std::ofstream(tmp) << "new";
+  }
+  std::ofstream(target) << "old";
+  io::commit_file(tmp, target);
+  EXPECT_EQ(test::slurp(target), "new");
+  EXPECT_FALSE(std::filesystem::exists(tmp));
+  // No temporary: an error naming the target, the old file kept.
+  try {
+    io::commit_file(tmp, target);
+    ADD_FAILURE() << "a missing temporary file must be an error";
+  } catch (const FileError& e) {
+    EXPECT_NE(std::string(e.what()).find("t.txt"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(test::slurp(target), "new");
+  // The target is a folder that is not empty: rename fails and the temporary is removed.
+  std::filesystem::create_directories(dir / "d" / "x");
+  { std::ofstream(tmp) << "x"; }
+  test::expect_file_error([&] { io::commit_file(tmp, dir / "d"); });
+  EXPECT_FALSE(std::filesystem::exists(tmp));
 }
 
 TEST(IoWrite, EmptyCloud) {

@@ -1,8 +1,5 @@
 #include "wiln/bag/writer.hpp"
 
-#include <fcntl.h>
-#include <unistd.h>
-
 #include <cmath>
 #include <cstring>
 #include <system_error>
@@ -10,6 +7,7 @@
 #include "msgs.hpp"
 #include "wiln/ros/convert.hpp"
 #include "wiln/core/error.hpp"
+#include "wiln/core/io/io.hpp"
 
 namespace wiln::bag {
 
@@ -19,14 +17,6 @@ namespace {
 
 ros::Time to_ros(double t, const std::string& what) { return rosmsg::to_ros_time(t, "bag writer: " + what); }
 using rosmsg::set_pose;
-
-void fsync_file(const std::filesystem::path& p) {
-  const int fd = ::open(p.c_str(), O_RDONLY);
-  if (fd >= 0) {
-    (void)::fsync(fd);
-    ::close(fd);
-  }
-}
 
 }  // namespace
 
@@ -159,13 +149,7 @@ void BagWriter::close() {
     throw FileError::whole(path_.string(), std::string("cannot finish the bag: ") + e.what());
   }
   impl_->open = false;
-  fsync_file(tmp_);
-  std::error_code ec;
-  std::filesystem::rename(tmp_, path_, ec);
-  if (ec) {
-    std::filesystem::remove(tmp_, ec);
-    throw FileError::whole(path_.string(), "cannot rename the finished bag into place: " + ec.message());
-  }
+  io::commit_file(tmp_, path_);  // fsync, rename, fsync the folder
 }
 
 }  // namespace wiln::bag

@@ -158,20 +158,43 @@ void write_file_atomic(const std::string& path, std::string_view bytes) {
   const mode_t um = ::umask(0);
   ::umask(um);
   if (::fchmod(fd, 0666 & ~um) != 0) fail("chmod error", errno);
-  if (::fsync(fd) != 0) fail("fsync error", errno);
   if (::close(fd) != 0) {
     const int e = errno;
     ::unlink(tmpl.c_str());
     throw FileError::whole(path, std::string("close error: ") + std::strerror(e));
   }
-  if (::rename(tmpl.c_str(), path.c_str()) != 0) {
-    const int e = errno;
-    ::unlink(tmpl.c_str());
-    throw FileError::whole(path, std::string("cannot rename the temporary file into place: ") + std::strerror(e));
-  }
+  commit_file(tmpl, target);
 }
 
 }  // namespace detail
+
+void commit_file(const std::filesystem::path& tmp, const std::filesystem::path& path) {
+  const auto fail = [&](const std::string& what, int e) {
+    ::unlink(tmp.c_str());
+    throw FileError::whole(path.string(), what + ": " + std::strerror(e));
+  };
+  const int fd = ::open(tmp.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) fail("cannot open the temporary file " + tmp.string(), errno);
+  if (::fsync(fd) != 0) {
+    const int e = errno;
+    ::close(fd);
+    fail("fsync error", e);
+  }
+  ::close(fd);
+  if (::rename(tmp.c_str(), path.c_str()) != 0) fail("cannot rename the temporary file into place", errno);
+  // The folder's entry: without this fsync a power loss may leave the old file (or none) after the rename.
+  const std::filesystem::path dir = path.has_parent_path() ? path.parent_path() : std::filesystem::path(".");
+  const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (dfd < 0) throw FileError::whole(path.string(), "written, but cannot open its folder to sync it: " + std::string(std::strerror(errno)));
+  // EINVAL: a file system that cannot sync folders (some network and FUSE ones); the rename is done, and that is all
+  // it offers.
+  if (::fsync(dfd) != 0 && errno != EINVAL) {
+    const int e = errno;
+    ::close(dfd);
+    throw FileError::whole(path.string(), "written, but its folder could not be synced: " + std::string(std::strerror(e)));
+  }
+  ::close(dfd);
+}
 
 void write_text_atomic(const std::filesystem::path& path, std::string_view text) {
   detail::write_file_atomic(path.string(), text);

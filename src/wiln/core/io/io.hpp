@@ -47,4 +47,9 @@ void write_cloud(const std::filesystem::path& path, const PointCloud& cloud);
 // a half-written file and a crash leaves the old one. Throws wiln::FileError.
 void write_text_atomic(const std::filesystem::path& path, std::string_view text);
 
+// The last step of every atomic write: fsyncs the finished temporary file `tmp`, renames it onto `path` (same
+// folder), then fsyncs the folder, so that after a power loss the folder holds the new file and not the old one or
+// none (rename alone is atomic but not durable). On failure `tmp` is removed and wiln::FileError names `path`.
+void commit_file(const std::filesystem::path& tmp, const std::filesystem::path& path);
+
 }  // namespace wiln::io
