@@ -134,6 +134,29 @@ TEST(Damage, RowsEditedBehindWilnsBack) {
   }
 }
 
+TEST(Damage, ATrajectoryHeaderThatDisagreesWithItsPosesIsDamaged) {
+  // `map info` shows the header's length and segment count: a header edited behind wiln's back (the poses and
+  // their checksum intact) must not be reported sound.
+  TempDir dir;
+  const auto file = make_db(dir);
+  {
+    const MapDatabase db(file, MapDatabase::Access::ReadOnly);
+    ASSERT_TRUE(db.check().sound());
+  }
+  fixtures::raw_exec(file,
+                     "UPDATE trajectories SET length = length * 2 WHERE map_id = (SELECT id FROM maps WHERE name = 'forest');"
+                     "UPDATE trajectories SET segments = segments + 1 WHERE map_id = (SELECT id FROM maps WHERE name = 'road');");
+  const MapDatabase db(file, MapDatabase::Access::ReadOnly);
+  const CheckReport r = db.check();
+  EXPECT_FALSE(r.sound());
+  ASSERT_EQ(r.damaged_trajectories.size(), 2u);
+  EXPECT_NE(r.damaged_trajectories[0].find("forest/path: its header says"), std::string::npos) << r.damaged_trajectories[0];
+  EXPECT_NE(r.damaged_trajectories[0].find("m long"), std::string::npos) << r.damaged_trajectories[0];
+  EXPECT_NE(r.damaged_trajectories[1].find("road/path: its header says"), std::string::npos) << r.damaged_trajectories[1];
+  EXPECT_NE(r.damaged_trajectories[1].find("segments"), std::string::npos) << r.damaged_trajectories[1];
+  EXPECT_THROW(db.read_trajectory("road", "path"), Error);
+}
+
 TEST(Damage, CorruptSqlitePagesAreReported) {
   // Bytes of the file itself overwritten (a bad sector): SQLite's own integrity check fails, cells on intact
   // pages are still checked one by one.

@@ -95,6 +95,37 @@ TEST(OpenRefusal, ForeignSqliteDatabases) {
   fixtures::raw_exec(bare, "CREATE TABLE x(a); DROP TABLE x; VACUUM;");
   ASSERT_GT(std::filesystem::file_size(bare), 0u);
   expect_refused(bare, MapDatabase::Access::ReadOnly, "an empty SQLite database");
+  // No table but a view, a trigger-less schema object or a user version: somebody's database, refused byte for
+  // byte untouched (not turned into WAL mode or given wiln's tables).
+  const auto views = dir / "views.db";
+  fixtures::raw_exec(views, "CREATE VIEW answer AS SELECT 42 AS value;");
+  expect_refused_untouched(views, "view answer");
+  const auto versioned = dir / "versioned.db";
+  fixtures::raw_exec(versioned, "PRAGMA user_version = 3; CREATE TABLE x(a); DROP TABLE x;");
+  expect_refused_untouched(versioned, "another application");
+}
+
+TEST(OpenRefusal, ANameStartingWithFileIsAFileNotAnSqliteUri) {
+  // "file:m.wiln?mode=memory" as a URI would be a database in RAM: a teach into it would be lost at exit.
+  TempDir dir;
+  const auto cwd = std::filesystem::current_path();
+  std::filesystem::current_path(dir.path());
+  try {
+    const std::filesystem::path name = "file:m.wiln?mode=memory";
+    {
+      MapDatabase db(name, MapDatabase::Access::ReadWrite);
+      db.create_map("m", MapMetadata{});
+      db.write_cell("m", {0, 0, 0}, fixtures::make_cell(1, {0, 0, 0}, 1, 100));
+    }
+    EXPECT_TRUE(std::filesystem::exists(dir / "file:m.wiln?mode=memory"));
+    const MapDatabase back(name, MapDatabase::Access::ReadOnly);
+    EXPECT_EQ(back.info("m").points, 100);
+    expect_refused("FILE:none.wiln", MapDatabase::Access::ReadOnly, "no such file");
+  } catch (...) {
+    std::filesystem::current_path(cwd);
+    throw;
+  }
+  std::filesystem::current_path(cwd);
 }
 
 TEST(OpenRefusal, NewerFormatVersionIsRefusedAndNotTouched) {

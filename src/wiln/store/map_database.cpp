@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <bit>
+#include <cctype>
 #include <cmath>
 #include <cstring>
 #include <ctime>
@@ -293,7 +294,15 @@ void MapDatabase::open() {
   bool is_new = false;
   inspect_file(file_, name_, read_only, is_new);
   const int flags = read_only ? SQLITE_OPEN_READONLY : (SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE);
-  const int rc = sqlite3_open_v2(name_.c_str(), &db_, flags, nullptr);
+  // Debian's SQLite reads names starting with "file:" as URIs ("file:m.wiln?mode=memory" would be a database in
+  // RAM, lost at exit, and none of the checks above would have looked at it): such a name is a file in the
+  // current folder, as for every other program.
+  std::string path = file_.string();
+  if (path.size() >= 5 && std::equal(path.begin(), path.begin() + 5, "file:", [](char a, char b) {
+        return std::tolower(static_cast<unsigned char>(a)) == b;
+      }))
+    path = "./" + path;
+  const int rc = sqlite3_open_v2(path.c_str(), &db_, flags, nullptr);
   if (rc != SQLITE_OK) detail::throw_sqlite(db_, rc, name_, "opening");
   sqlite3_extended_result_codes(db_, 1);
   sqlite3_busy_timeout(db_, static_cast<int>(options_.busy_timeout * 1000.0));
@@ -301,19 +310,33 @@ void MapDatabase::open() {
 }
 
 void MapDatabase::identify_and_prepare() {
+  // `tables` names the tables (for messages); `blank` is a database with nothing in it at all — no schema object
+  // of any kind (a views-only or triggers-only file is somebody's), no application id, no user version — the only
+  // kind wiln may turn into a map database (nothing, not even a PRAGMA, is written to any other).
+  bool blank = false;
   auto read_identity = [&](std::int64_t& app_id, std::vector<std::string>& tables) {
     Statement a(db_, "PRAGMA application_id", name_);
     Query qa(a, name_, "reading the application id");
     app_id = qa.step() ? qa.i64(0) : 0;
-    Statement t(db_, "SELECT name FROM sqlite_schema WHERE type = 'table' ORDER BY name", name_);
+    Statement v(db_, "PRAGMA user_version", name_);
+    Query qv(v, name_, "reading the user version");
+    const std::int64_t user_version = qv.step() ? qv.i64(0) : 0;
+    Statement t(db_, "SELECT type, name FROM sqlite_schema ORDER BY type <> 'table', name", name_);
     Query qt(t, name_, "listing the tables");
     tables.clear();
-    while (qt.step()) tables.push_back(qt.text(0));
+    std::size_t objects = 0;
+    while (qt.step()) {
+      ++objects;
+      const std::string type = qt.text(0);
+      if (type == "table") tables.push_back(qt.text(1));
+      else if ((type == "view" || type == "trigger") && tables.size() < 8) tables.push_back(type + " " + qt.text(1));
+    }
+    blank = app_id == 0 && user_version == 0 && objects == 0;
   };
   std::int64_t app_id = 0;
   std::vector<std::string> tables;
   read_identity(app_id, tables);
-  if (app_id == 0 && tables.empty()) {
+  if (blank) {
     if (access_ == Access::ReadOnly)
       throw FileError::whole(name_, "an empty SQLite database, not a wiln map database");
     initialize_schema();
@@ -372,7 +395,7 @@ void MapDatabase::identify_and_prepare() {
          "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)");
     prep(s.traj_delete_poses, "DELETE FROM trajectory_poses WHERE trajectory_id = ?1");
     prep(s.traj_delete, "DELETE FROM trajectories WHERE id = ?1");
-    prep(s.traj_select, "SELECT id, poses, crc32 FROM trajectories WHERE map_id = ?1 AND name = ?2");
+    prep(s.traj_select, "SELECT id, poses, crc32, length, segments FROM trajectories WHERE map_id = ?1 AND name = ?2");
     prep(s.pose_insert,
          "INSERT INTO trajectory_poses(trajectory_id, seq, t, x, y, z, r00, r01, r02, r10, r11, r12, r20, r21, r22, "
          "segment, direction) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17)");
@@ -889,9 +912,23 @@ void MapDatabase::write_trajectory(const std::string& map, const std::string& na
 }
 
 namespace {
+// What a trajectory's row says of its poses (what `map info` shows), checked against the poses on every read.
+struct TrajectoryHeader {
+  std::int64_t poses = 0;
+  std::uint32_t crc = 0;
+  double length = 0;
+  std::int64_t segments = 0;
+  // Columns c, c+1, c+2, c+3 of q: poses, crc32, length, segments.
+  static TrajectoryHeader read(Query& q, int c) {
+    return {q.i64(c), static_cast<std::uint32_t>(q.i64(c + 1)), q.real(c + 2), q.i64(c + 3)};
+  }
+};
+
 // Reads the pose rows of one trajectory; returns the problem ("" when sound). Rows must be seq 0..n-1 with
-// real values; the checksum and the validity rules of write_trajectory then apply.
-std::string load_poses(Query& q, std::int64_t expected_poses, std::uint32_t expected_crc, ReferenceTrajectory& out) {
+// real values; the checksum and the validity rules of write_trajectory then apply, and the row's length and
+// segment count must be those of the poses.
+std::string load_poses(Query& q, const TrajectoryHeader& header, ReferenceTrajectory& out) {
+  const std::int64_t expected_poses = header.poses;
   out.clear();
   std::int64_t seq = 0;
   while (q.step()) {
@@ -915,8 +952,14 @@ std::string load_poses(Query& q, std::int64_t expected_poses, std::uint32_t expe
   }
   if (seq != expected_poses)
     return "holds " + std::to_string(seq) + " poses, its header says " + std::to_string(expected_poses);
-  if (trajectory_crc(out) != expected_crc) return "checksum mismatch";
-  return trajectory_problem(out);
+  if (trajectory_crc(out) != header.crc) return "checksum mismatch";
+  if (std::string p = trajectory_problem(out); !p.empty()) return p;
+  const TrajectoryInfo sum = summarize("", out);  // the same sums in the same order as when it was written
+  if (!(std::abs(sum.length - header.length) <= 1e-9 * std::max(1.0, sum.length)))
+    return "its header says " + std::to_string(header.length) + " m long, its poses are " + std::to_string(sum.length) + " m";
+  if (sum.segments != header.segments)
+    return "its header says " + std::to_string(header.segments) + " segments, its poses have " + std::to_string(sum.segments);
+  return "";
 }
 }  // namespace
 
@@ -924,8 +967,8 @@ ReferenceTrajectory MapDatabase::read_trajectory(const std::string& map, const s
   ReadScope rs(db_, name_);
   const std::string doing = "reading trajectory '" + name + "' of map '" + map + "'";
   const std::int64_t id = map_id(map);
-  std::int64_t tid = 0, poses = 0;
-  std::uint32_t crc = 0;
+  std::int64_t tid = 0;
+  TrajectoryHeader header;
   {
     Query q(st_->traj_select, name_, doing);
     q.bind(1, id).bind(2, std::string_view(name));
@@ -935,13 +978,12 @@ ReferenceTrajectory MapDatabase::read_trajectory(const std::string& map, const s
                   (names.empty() ? std::string("it has none") : "trajectories: " + join(names)) + ")");
     }
     tid = q.i64(0);
-    poses = q.i64(1);
-    crc = static_cast<std::uint32_t>(q.i64(2));
+    header = TrajectoryHeader::read(q, 1);
   }
   ReferenceTrajectory traj;
   Query q(st_->pose_select, name_, doing);
   q.bind(1, tid);
-  if (const std::string p = load_poses(q, poses, crc, traj); !p.empty())
+  if (const std::string p = load_poses(q, header, traj); !p.empty())
     throw Error(name_ + ": map '" + map + "' trajectory '" + name + "' is damaged: " + p + " (run `wiln map check`)");
   return traj;
 }
@@ -1098,20 +1140,20 @@ CheckReport MapDatabase::check() const {
   }
 
   struct Traj {
-    std::int64_t id, poses;
-    std::uint32_t crc;
+    std::int64_t id;
+    TrajectoryHeader header;
     std::string label;
   };
   std::vector<Traj> trajs;
   try {
     Statement s(db_,
-                "SELECT t.id, t.poses, t.crc32, m.name, t.name, t.map_id FROM trajectories t "
+                "SELECT t.id, t.poses, t.crc32, t.length, t.segments, m.name, t.name, t.map_id FROM trajectories t "
                 "LEFT JOIN maps m ON m.id = t.map_id ORDER BY m.name, t.name",
                 name_);
     Query q(s, name_, "listing every trajectory");
     while (q.step())
-      trajs.push_back({q.i64(0), q.i64(1), static_cast<std::uint32_t>(q.i64(2)),
-                       (q.is_null(3) ? "#" + std::to_string(q.i64(5)) : q.text(3)) + "/" + q.text(4)});
+      trajs.push_back({q.i64(0), TrajectoryHeader::read(q, 1),
+                       (q.is_null(5) ? "#" + std::to_string(q.i64(7)) : q.text(5)) + "/" + q.text(6)});
   } catch (const Error& e) {
     fail_sqlite(std::string("trajectory listing stopped: ") + e.what());
   }
@@ -1125,7 +1167,7 @@ CheckReport MapDatabase::check() const {
       Query q(poses, name_, "reading trajectory " + t.label);
       q.bind(1, t.id);
       ReferenceTrajectory traj;
-      if (const std::string p = load_poses(q, t.poses, t.crc, traj); !p.empty())
+      if (const std::string p = load_poses(q, t.header, traj); !p.empty())
         r.damaged_trajectories.push_back(t.label + ": " + p);
     } catch (const Error& e) {
       r.damaged_trajectories.push_back(t.label + ": unreadable: " + e.what());
