@@ -11,6 +11,7 @@
 #include <vector>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <memory>
 #include <sstream>
 #include <string>
@@ -248,3 +249,110 @@ TEST(ClosedLoop, AnImuGapFailsTheSweepsItCoversNotTheRun) {
   }
 }
 
+
+// Changed copies of the fixture's map database: its taught path edited (and the true path kept index for index).
+namespace {
+
+fs::path copy_with_edited_path(test::TaughtRoad& f, const std::string& name,
+                               const std::function<void(ReferenceTrajectory& path, ReferenceTrajectory& truth)>& edit) {
+  const fs::path db = f.dir / (name + ".db");
+  fs::remove(db);
+  {
+    // Reading through SQLite (not copying the file): whatever the fixture's write-ahead log holds comes along.
+    store::MapDatabase from(f.db, store::MapDatabase::Access::ReadOnly);
+    ReferenceTrajectory path = from.read_trajectory(f.map_name, "path");
+    ReferenceTrajectory truth = from.read_trajectory(f.map_name, closed_loop::kTruthTrajectory);
+    edit(path, truth);
+    fs::copy_file(f.db, db);
+    store::MapDatabase to(db, store::MapDatabase::Access::ReadWrite);
+    to.write_trajectory(f.map_name, "path", path);
+    to.write_trajectory(f.map_name, closed_loop::kTruthTrajectory, truth);
+  }
+  return db;
+}
+
+// Arc length along a trajectory at each pose.
+std::vector<double> arc_lengths(const ReferenceTrajectory& t) {
+  std::vector<double> s(t.size(), 0.0);
+  for (std::size_t i = 1; i < t.size(); ++i)
+    s[i] = s[i - 1] + (t[i].pose.translation() - t[i - 1].pose.translation()).head<2>().norm();
+  return s;
+}
+
+// Moves pose i `by` metres to the left of its heading.
+void shift_left(ReferencePose& p, double by) { p.pose.translation() += p.pose.linear() * Eigen::Vector3d(0, by, 0); }
+
+}  // namespace
+
+// The taught path's last 0.6 m bent 0.5 m to the side: at v_min the robot cannot converge within τ_g, and passes
+// the end 0.3–0.5 m from it (within τ_w). The path is done and nobody has to come: it ends the run, completed,
+// with the miss in goal_distance_m — not an intervention (before, it counted as one and the operator was sent).
+TEST(ClosedLoop, AGoalPassedLaterallyEndsTheRunWithoutAnIntervention) {
+  auto& f = fixture();
+  const fs::path db = copy_with_edited_path(f, "bent_end", [](ReferenceTrajectory& path, ReferenceTrajectory& truth) {
+    // The first 10 m after the robot starts moving, so that the run is short.
+    const std::vector<double> s = arc_lengths(path);
+    std::size_t n = 0;
+    while (n < path.size() && s[n] < 10.0) ++n;
+    path.resize(n);
+    truth.resize(n);
+    for (std::size_t i = 0; i < n; ++i)
+      if (s[i] > s[n - 1] - 0.6) shift_left(path[i], 0.5);
+  });
+  closed_loop::RepeatRunOptions r = f.repeat_options();
+  r.db = db;
+  r.out = f.dir / "bent_end_repeat";
+  const auto out = f.repeat(r);
+  const auto& s = out.summary;
+  std::printf("[ measured ] goal passed: %.1f m driven, goal distance %.3f m, %zu interventions\n", s.distance_m,
+              s.goal_distance_m, s.interventions.size());
+  EXPECT_TRUE(s.completed);
+  EXPECT_TRUE(s.interventions.empty()) << s.interventions.front().cause;
+  EXPECT_GT(s.goal_distance_m, 0.15);  // farther than τ_g: passed, not reached
+  EXPECT_LT(s.goal_distance_m, 1.0);   // within τ_w
+  EXPECT_EQ(s.collisions, 0);
+  std::ifstream json(r.out / "summary.json");
+  std::stringstream text;
+  text << json.rdbuf();
+  EXPECT_NE(text.str().find("\"goal_distance_m\": 0."), std::string::npos) << text.str();
+}
+
+// A localization replay of a drive that leaves the taught path for a while (here the path is moved 1.5 m aside
+// over 3 m; the recorded robot drove the road): a safety stop, and as nobody can put a recorded robot back,
+// every sweep of the excursion would stop again. One excursion is one intervention; back on the path, the
+// replay follows again (before, each of those sweeps counted).
+TEST(ClosedLoop, AnExcursionOffThePathInALocalizeReplayIsOneIntervention) {
+  auto& f = fixture();
+  const fs::path db = copy_with_edited_path(f, "moved_middle", [](ReferenceTrajectory& path, ReferenceTrajectory&) {
+    const std::vector<double> s = arc_lengths(path);
+    for (std::size_t i = 0; i < path.size(); ++i)
+      if (s[i] > 6.0 && s[i] < 9.0) shift_left(path[i], 1.5);
+  });
+  const fs::path rec = f.dir / "excursion_drive";
+  const auto drive = record_drive(f, 14, 7, "excursion_drive");  // ≈ 13 m of road
+  ASSERT_GT(drive.sweeps, 130);
+  const auto manifest = closed_loop::read_recording_manifest(rec);
+  closed_loop::ReplayOptions o;
+  o.db = db;
+  o.map_name = f.map_name;
+  o.out = f.dir / "excursion_localize";
+  closed_loop::Replay replay(closed_loop::ReplayMode::Localize,
+                             closed_loop::with_robot_geometry(f.pipeline, manifest.base_lidar, manifest.base_imu,
+                                                              manifest.track_width),
+                             o);
+  closed_loop::replay_recording(rec, replay);
+  const auto out = replay.finish();
+  const auto& s = out.summary;
+  ASSERT_EQ(s.interventions.size(), 1u);
+  EXPECT_EQ(s.interventions.front().cause.rfind("safety_stop", 0), 0u) << s.interventions.front().cause;
+  EXPECT_GT(s.interventions.front().distance_m, 5.0);
+  EXPECT_LT(s.interventions.front().distance_m, 7.5);
+  // Followed again after it: the last sweeps have the controller's cross-track error of a robot on the path.
+  ASSERT_FALSE(out.series.records.empty());
+  int following_after = 0;
+  for (const auto& row : out.series.records)
+    if (row.distance > 10.0 && !std::isnan(row.cross_track) && row.cross_track < 0.3) ++following_after;
+  std::printf("[ measured ] excursion: %zu intervention(s), %d sweeps followed after it\n", s.interventions.size(),
+              following_after);
+  EXPECT_GT(following_after, 10);
+}

@@ -70,6 +70,7 @@ RunSummary RunSeries::summary() const {
   s.interventions = interventions;
   s.localization_stops = localization_stops;
   s.collisions = collisions;
+  s.goal_distance_m = goal_distance_m;
   if (records.empty()) return s;
   s.duration_s = records.back().t - records.front().t;
   s.distance_m = records.back().distance - records.front().distance;
@@ -151,7 +152,8 @@ std::string summary_json(const RunSummary& s) {
   o << "  \"localization_error_p95_m\": " << json_number(s.localization_error_p95_m) << ",\n";
   o << "  \"localization_error_max_m\": " << json_number(s.localization_error_max_m) << ",\n";
   o << "  \"processing_ms_median\": " << json_number(s.processing_ms_median) << ",\n";
-  o << "  \"processing_ms_p99\": " << json_number(s.processing_ms_p99) << "\n";
+  o << "  \"processing_ms_p99\": " << json_number(s.processing_ms_p99) << ",\n";
+  o << "  \"goal_distance_m\": " << json_number(s.goal_distance_m) << "\n";
   o << "}\n";
   return o.str();
 }

@@ -53,6 +53,9 @@ struct RunSummary {
   double localization_error_median_m = kUnknown, localization_error_p95_m = kUnknown,
          localization_error_max_m = kUnknown;
   double processing_ms_median = kUnknown, processing_ms_p99 = kUnknown;
+  // Planar distance from the robot to the path's last pose where the repeat stopped at the goal: ≤ τ_g when
+  // reached, more when it passed the end laterally (completed all the same: no operator was needed).
+  double goal_distance_m = kUnknown;
 };
 
 struct RunSeries {
@@ -62,6 +65,7 @@ struct RunSeries {
   std::vector<Intervention> localization_stops;  // RunSummary::localization_stops
   int collisions = 0;
   bool completed = false;
+  double goal_distance_m = kUnknown;  // RunSummary::goal_distance_m
 
   // Appends a record. Throws wiln::Error for a non-finite time or distance, a time not after the previous one,
   // a distance that decreases, or a negative cross-track / localization error / processing time.
@@ -75,7 +79,7 @@ struct RunSeries {
 // summary.json: an object with the keys distance_m, completed, interventions ([{cause, distance_m}]),
 // localization_stops (the same form), collisions, cross_track_median_m, cross_track_max_m, localization_error_median_m, localization_error_p95_m,
 // localization_error_max_m, processing_ms_median, processing_ms_p99, and run_id, path, condition, duration_s,
-// sweeps, heading_error_median_rad. Unknown statistics are null.
+// sweeps, heading_error_median_rad, goal_distance_m. Unknown statistics are null.
 std::string summary_json(const RunSummary& s);
 void write_summary_json(const std::filesystem::path& file, const RunSummary& s);  // atomic
 // JSON string literal of `text` (quotes included; ", \ and control characters escaped).

@@ -295,7 +295,8 @@ RunOutcome run_repeat(const sim::World& base, const sim::SimConfig& sim_config,
       next_progress += 1.0;
     }
   }
-  series.completed = repeat.state() == teach_repeat::RepeatState::GoalReached;
+  series.completed = teach_repeat::at_goal(repeat.state());
+  if (const auto g = repeat.goal_distance()) series.goal_distance_m = *g;
   return finish_run(series, o.out, o.map_name, wall0);
 }
 

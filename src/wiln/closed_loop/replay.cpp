@@ -41,6 +41,9 @@ struct Replay::State {
   std::deque<PointCloud> pending;
   std::optional<double> first_imu;
   bool started = false, stopped = false, finished = false;
+  // Localize: the recorded robot is farther than τ_w from the path since a safety stop. It drives on (nobody can
+  // put it back), so every sweep would stop again: one excursion is one intervention, until it is back on the path.
+  bool off_path = false;
   detail::DistanceCounter odometer;  // the distance from the estimated poses (there is no truth to count)
 
   TruthBuffer truth;
@@ -148,6 +151,12 @@ struct Replay::State {
       if (e.kind == "goal") stopped = true;
       if (e.kind == "localization_stop") series.add_localization_stop(e.cause, odometer.total());
       if (e.kind != "refused" && e.kind != "intervention") continue;
+      const bool safety_stop = e.kind == "intervention" && e.cause.rfind(control::status_name(control::ControlStatus::SafetyStop), 0) == 0;
+      if (safety_stop && off_path) {  // the same excursion: the pipeline gets its pose again, nothing is counted
+        regive_pose(t, ctl.diagnostics.s, rec);
+        continue;
+      }
+      off_path = safety_stop;
       series.add_intervention(e.kind == "refused" ? "initialization refused: " + e.cause : e.cause, odometer.total());
       if (static_cast<int>(series.interventions.size()) >= o.max_interventions) {
         stopped = true;
@@ -156,10 +165,18 @@ struct Replay::State {
       // No operator can put a recorded robot back: the pipeline gets its own dead-reckoned pose again.
       // Near where it stopped on the path (a round trip's legs overlap: a global projection could pick the
       // other leg).
-      const auto pose = repeat->robot_pose(t);
-      if (pose) repeat->give_pose(*pose, t, ctl.diagnostics.s);
-      else if (rec.localization.has_pose) repeat->give_pose(rec.localization.map_robot, t, ctl.diagnostics.s);
+      regive_pose(t, ctl.diagnostics.s, rec);
     }
+    // Back within τ_w of the path and following: a later safety stop is a new excursion.
+    if (off_path && repeat->state() == teach_repeat::RepeatState::Following &&
+        !control::is_stopped(repeat->last_control().status))
+      off_path = false;
+  }
+
+  void regive_pose(double t, double s, const teach_repeat::SweepRecord& rec) {
+    const auto pose = repeat->robot_pose(t);
+    if (pose) repeat->give_pose(*pose, t, s);
+    else if (rec.localization.has_pose) repeat->give_pose(rec.localization.map_robot, t, s);
   }
 };
 
@@ -247,7 +264,8 @@ RunOutcome Replay::finish() {
     });
     s_->series.completed = s_->counts.sweeps_processed > 0;
   } else {
-    s_->series.completed = s_->repeat->state() == teach_repeat::RepeatState::GoalReached;
+    s_->series.completed = teach_repeat::at_goal(s_->repeat->state());
+    if (const auto g = s_->repeat->goal_distance()) s_->series.goal_distance_m = *g;
   }
   return detail::finish_run(s_->series, s_->o.out, s_->o.map_name, s_->wall0);
 }

@@ -22,7 +22,7 @@ control::Projection project_truth(const control::ReferencePath& true_path, const
 
 void add_controller_errors(analysis::SweepRecord& row, const teach_repeat::RepeatSession& repeat) {
   const auto state = repeat.state();
-  if (state != teach_repeat::RepeatState::Following && state != teach_repeat::RepeatState::GoalReached) return;
+  if (state != teach_repeat::RepeatState::Following && !teach_repeat::at_goal(state)) return;
   const auto& d = repeat.last_control().diagnostics;
   row.cross_track = d.cross_track;
   row.heading_error = d.theta_e;

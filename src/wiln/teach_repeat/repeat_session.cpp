@@ -18,6 +18,7 @@ const char* to_string(RepeatState s) {
     case RepeatState::Stopped: return "stopped";
     case RepeatState::NeedsOperator: return "needs_operator";
     case RepeatState::GoalReached: return "goal_reached";
+    case RepeatState::GoalPassed: return "goal_passed";
     case RepeatState::Refused: return "refused";
   }
   return "?";
@@ -45,6 +46,7 @@ struct RepeatSession::State {
   double stopped_since = 0;
   std::string stop_cause;
   double last_s = 0;
+  std::optional<double> goal_distance;
 
   State(const PipelineConfig& c, const std::filesystem::path& db, const std::string& name, bool from_end,
         const std::string& trajectory)
@@ -71,6 +73,7 @@ bool RepeatSession::prior_ready() const { return s_->localizer.prior_ready(); }
 double RepeatSession::prior_newest() const { return s_->localizer.prior_newest(); }
 RepeatState RepeatSession::state() const { return s_->state; }
 const control::ControlOutput& RepeatSession::last_control() const { return s_->last; }
+std::optional<double> RepeatSession::goal_distance() const { return s_->goal_distance; }
 
 std::vector<RepeatEvent> RepeatSession::take_events() {
   std::vector<RepeatEvent> out;
@@ -85,7 +88,7 @@ std::optional<Isometry3> RepeatSession::robot_pose(double t) const {
 
 void RepeatSession::give_pose(const Isometry3& map_robot, double t, std::optional<double> path_s) {
   auto& s = *s_;
-  if (s.state == RepeatState::GoalReached) throw Error("repeat: the goal is already reached");
+  if (at_goal(s.state)) throw Error(std::string("repeat: the path is done (") + to_string(s.state) + ")");
   if (path_s && !std::isfinite(*path_s)) throw Error("repeat: the given arc length along the path is not finite");
   s.localizer.initialize(map_robot, t);
   s.controller.reset(path_s);  // near path_s, or globally from the given pose
@@ -163,8 +166,10 @@ control::ControlOutput RepeatSession::command(double t) {
     return s.last;
   }
   control::ControlOutput out;
+  Isometry3 robot;
   try {
-    out = s.controller.update(s.localizer.robot_pose(t));
+    robot = s.localizer.robot_pose(t);
+    out = s.controller.update(robot);
   } catch (const Error& e) {
     // The prior cannot give a pose at t (an IMU gap): stop until it can.
     out = {};
@@ -177,10 +182,16 @@ control::ControlOutput RepeatSession::command(double t) {
     // Keep the projection fresh for diagnostics, but do not move.
     out.command = {};
     if (s.state == RepeatState::Initializing || s.state == RepeatState::Stopped) s.controller.reset(out.diagnostics.s);
-  } else if (out.status == control::ControlStatus::GoalReached) {
-    s.state = RepeatState::GoalReached;
-    s.event(t, "goal", "");
-  } else if (out.status == control::ControlStatus::SafetyStop || out.status == control::ControlStatus::GoalPassed) {
+  } else if (out.status == control::ControlStatus::GoalReached || out.status == control::ControlStatus::GoalPassed) {
+    const control::Pose2D p = control::planar(robot);
+    const control::PathPose& end = s.controller.path().poses().back();
+    s.goal_distance = std::hypot(p.x - end.x, p.y - end.y);
+    const bool reached = out.status == control::ControlStatus::GoalReached;
+    s.state = reached ? RepeatState::GoalReached : RepeatState::GoalPassed;
+    std::ostringstream why;
+    why << (reached ? "reached, " : "passed the end ") << *s.goal_distance << " m from the last pose";
+    s.event(t, "goal", why.str());
+  } else if (out.status == control::ControlStatus::SafetyStop) {
     s.state = RepeatState::NeedsOperator;
     std::ostringstream why;
     why << control::status_name(out.status) << ": " << out.diagnostics.nearest_pose_distance

@@ -23,12 +23,16 @@
 
 namespace wiln::teach_repeat {
 
-enum class RepeatState { WaitingForPose, Initializing, Following, Stopped, NeedsOperator, GoalReached, Refused };
+// GoalReached: stopped within τ_g of the path's last pose. GoalPassed: stopped at the end having crossed its
+// normal line farther than τ_g from it (within τ_w, or it would have been a safety stop): the path is done, the
+// miss is reported (goal_distance()), and no operator is needed — it is not an intervention.
+enum class RepeatState { WaitingForPose, Initializing, Following, Stopped, NeedsOperator, GoalReached, GoalPassed, Refused };
+inline bool at_goal(RepeatState s) { return s == RepeatState::GoalReached || s == RepeatState::GoalPassed; }
 const char* to_string(RepeatState s);
 
 struct RepeatEvent {
   double t = 0;
-  std::string kind;   // "initialized", "localization_stop", "resumed", "intervention", "refused", "goal"
+  std::string kind;   // "initialized", "localization_stop", "resumed", "intervention", "refused", "goal" (reached or passed)
   std::string cause;
   double s = 0;       // arc length along the path where it happened
 };
@@ -62,6 +66,8 @@ class RepeatSession {
   RepeatState state() const;
   std::vector<RepeatEvent> take_events();
   const control::ControlOutput& last_control() const;
+  // Planar distance from the robot to the path's last pose when the repeat stopped at the goal (at_goal(state())).
+  std::optional<double> goal_distance() const;
 
  private:
   struct State;
