@@ -195,6 +195,29 @@ std::string csv_report(const std::vector<ScanFile>& files, const std::vector<dou
   return o.str();
 }
 
+// After a failed build: what the database holds now, read back from it (the failure may have come before the
+// first scan, while completing the map, or in the final swap of a replacement).
+std::string what_was_kept(const std::string& db_file, const std::string& name, const std::string& building) {
+  try {
+    if (!std::filesystem::exists(db_file)) return " (nothing was written)";
+    const wiln::store::MapDatabase db(db_file, wiln::store::MapDatabase::Access::ReadOnly);
+    const auto state = [&](const std::string& map) {
+      const auto info = db.info(map);
+      const auto c = info.metadata.extra.find("complete");
+      return std::to_string(info.points) + " points, metadata complete: " +
+             (c == info.metadata.extra.end() ? std::string("not set") : c->second);
+    };
+    if (building != name) {  // a replacement
+      std::string s = " (map '" + name + "' is " + (db.has_map(name) ? "unchanged" : "gone") + "; ";
+      return s + (db.has_map(building) ? "what was built is in map '" + building + "': " + state(building) + ")"
+                                       : "nothing of the replacement was kept)");
+    }
+    return db.has_map(name) ? " (map '" + name + "' now holds " + state(name) + ")" : " (no map '" + name + "' was created)";
+  } catch (const wiln::Error& e) {
+    return std::string(" (the database cannot be read back to say what was kept: ") + e.what() + ")";
+  }
+}
+
 int run_build(const BuildArgs& a) {
   using namespace wiln;
   const teach_repeat::PipelineConfig pipeline = teach_repeat::load_pipeline_config(a.config);
@@ -292,17 +315,11 @@ int run_build(const BuildArgs& a) {
                 {"registered", a.register_scans ? "true" : "false"},
                 {"deskewed", a.deskew ? "true" : "false"},
                 {"complete", "false"}};  // until every scan is in (as an interrupted teach says)
-  std::size_t inserted = 0;
-  o.progress = [&, show = o.progress](std::size_t done) {
-    inserted = done;
-    show(done);
-  };
   // A replacement is built under a staging name and replaces the old map only when complete (offline.hpp).
   const std::string building =
       a.replace && std::filesystem::exists(a.db) && std::filesystem::file_size(a.db) > 0  // (an empty file is new)
           ? store::MapDatabase(a.db, store::MapDatabase::Access::ReadOnly).name_to_build(a.name, true)
           : a.name;
-  const bool replacing = building != a.name;
   // The poses as inserted, as the map's "scans" trajectory (robot frame, like a teach's "path"); then the map
   // is complete.
   auto complete = [&](store::MapDatabase& db, const std::string& map, const mapping::OfflineResult& res) {
@@ -322,16 +339,7 @@ int run_build(const BuildArgs& a) {
     r = mapping::build_map_offline(source, a.db, a.name, meta, o, a.replace, complete);
   } catch (const Error& e) {
     bar.done();
-    std::string kept;
-    if (replacing)
-      kept = " (map '" + a.name + "' is unchanged" +
-             (inserted > 0 ? "; the " + std::to_string(inserted) + " scans inserted before are in map '" + building +
-                                 "', whose metadata says complete: false)"
-                           : ")");
-    else if (inserted > 0)
-      kept = " (map '" + a.name + "' keeps the " + std::to_string(inserted) +
-             " scans inserted before; its metadata says complete: false)";
-    throw Error(std::string(e.what()) + kept);
+    throw Error(std::string(e.what()) + what_was_kept(a.db, a.name, building));
   }
   bar.done();
   if (!a.report.empty()) io::write_text_atomic(a.report, csv_report(files, times, r));

@@ -100,6 +100,53 @@ TEST(DatabaseStorage, TeachThenRepeatFromTheFile) {
   EXPECT_THROW(Mapper(db_config(), std::make_shared<DatabaseCellStorage>(db, "nowhere", false), MapMode::Repeat), Error);
 }
 
+TEST(DatabaseStorage, AMapReplacedWhileInUseIsAnErrorNotAnotherMapsCells) {
+  // A repeat reads its map's cells as it drives. If a teach or `map build --replace` swaps another map in under the
+  // same name meanwhile (another frame, other cells), the storage must not go on with the new map's cells.
+  TempDir tmp;
+  const auto db = tmp.path / "maps.db";
+  const PointCloud cell = [] {
+    PointCloud c(3);
+    c.points() << 1, 2, 3, 1, 2, 3, 1, 2, 3;
+    return c;
+  }();
+  {
+    store::MapDatabase d(db, store::MapDatabase::Access::ReadWrite);
+    d.create_map("yard", store::MapMetadata{});
+    d.write_cell("yard", {0, 0, 0}, cell);
+  }
+  DatabaseCellStorage reader(db, "yard", false);
+  ASSERT_TRUE(reader.read({0, 0, 0}));
+  EXPECT_EQ(reader.keys().size(), 1u);
+  {  // replaced, as --replace does it: built under the staging name, then renamed onto the old one
+    store::MapDatabase d(db, store::MapDatabase::Access::ReadWrite);
+    const std::string staging = d.name_to_build("yard", true);
+    d.create_map(staging, store::MapMetadata{});
+    d.write_cell(staging, {0, 0, 0}, cell);
+    d.rename_map(staging, "yard", true);
+  }
+  const auto message = [&](const auto& f) {
+    try {
+      f();
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(message([&] { (void)reader.read({0, 0, 0}); }).find("map 'yard' in " + db.string() + " was replaced"),
+            std::string::npos);
+  EXPECT_NE(message([&] { (void)reader.keys(); }).find("was replaced"), std::string::npos);
+  // A storage opened now reads the new map; one whose map is then removed says so.
+  DatabaseCellStorage fresh(db, "yard", false);
+  EXPECT_TRUE(fresh.read({0, 0, 0}));
+  {
+    store::MapDatabase d(db, store::MapDatabase::Access::ReadWrite);
+    d.remove_map("yard");
+    d.create_map("yard", store::MapMetadata{}, true);  // the same name again: a new id, never the old one
+  }
+  EXPECT_NE(message([&] { (void)fresh.read({0, 0, 0}); }).find("was replaced"), std::string::npos);
+}
+
 TEST(Offline, BuildsTheSameMapAsTheOnlineMapper) {
   WILN_SEEDED_RNG();
   TempDir tmp;

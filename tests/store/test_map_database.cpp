@@ -212,6 +212,32 @@ TEST(MapDatabase, RenamingAMapTakesAnotherMapsPlaceInOneTransaction) {
   EXPECT_NE(error_of([&] { db.rename_map("zzz", "x"); }).find("no map named 'zzz'"), std::string::npos);
   EXPECT_NE(error_of([&] { db.rename_map("trail", " x"); }).find("starts or ends with a space"), std::string::npos);
   EXPECT_TRUE(db.has_map("trail"));
+  // The longest name a map may have (256 bytes) can still be replaced through its staging name, which is longer.
+  const std::string longest(256, 'L');
+  db.create_map(longest, MapMetadata{});
+  const std::string long_staging = db.name_to_build(longest, true);
+  EXPECT_GT(long_staging.size(), 256u);
+  db.create_map(long_staging, MapMetadata{});
+  db.rename_map(long_staging, longest, true);
+  EXPECT_TRUE(db.has_map(longest));
+  EXPECT_FALSE(db.has_map(long_staging));
+  EXPECT_NE(error_of([&] { db.create_map(std::string(257, 'L'), MapMetadata{}); }).find("longer than 256 bytes"),
+            std::string::npos);
+  EXPECT_NE(error_of([&] { db.create_map(MapDatabase::staging_name(std::string(257, 'L')), MapMetadata{}); })
+                .find("longer than 256 bytes"),
+            std::string::npos);
+  db.remove_map(longest);
+  // Ids are never handed out twice, even when the map with the largest id was removed (readers pin maps by id).
+  db.create_map("first", MapMetadata{});
+  db.create_map("last", MapMetadata{});
+  const std::int64_t last_id = db.map_id("last");
+  db.remove_map("last");
+  db.create_map("last", MapMetadata{});
+  EXPECT_GT(db.map_id("last"), last_id);
+  const std::int64_t again = db.map_id("last");
+  db.create_map("last", MapMetadata{}, /*replace=*/true);
+  EXPECT_GT(db.map_id("last"), again);
+  EXPECT_FALSE(db.find_map_id("nothing"));
   // Read-only access refuses it.
   MapDatabase ro(dir / "m.wiln", MapDatabase::Access::ReadOnly);
   EXPECT_THROW(ro.rename_map("trail", "x"), Error);

@@ -24,10 +24,14 @@ class DatabaseCellStorage : public CellStorage {
   std::string describe() const override;
 
  private:
+  // The map is pinned by id when the storage is opened: a map replaced (or removed) meanwhile is an error naming
+  // it, never a silent switch to another map's cells in another frame halfway through a repeat.
+  void check_same_map() const;
   std::filesystem::path file_;
   std::string map_;
   bool writable_;
   std::unique_ptr<store::MapDatabase> db_;
+  std::int64_t id_ = 0;
 };
 
 }  // namespace wiln::mapping

@@ -117,7 +117,10 @@ std::string key_text(const CellKey& k) {
 
 void check_name(const std::string& what, const std::string& name) {
   if (name.empty()) throw Error(what + " name is empty");
-  if (name.size() > 256) throw Error(what + " name '" + name.substr(0, 40) + "…' is longer than 256 bytes");
+  const std::string_view suffix = MapDatabase::kStagingSuffix;
+  const bool staging = what == "map" && name.size() > suffix.size() && name.ends_with(suffix);
+  if (name.size() - (staging ? suffix.size() : 0) > 256)
+    throw Error(what + " name '" + name.substr(0, 40) + "…' is longer than 256 bytes");
   for (const char c : name)
     if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f)
       throw Error(what + " name '" + name + "' contains a control character");
@@ -511,6 +514,13 @@ std::int64_t MapDatabase::map_id(const std::string& map) const {
   unknown_map(map);
 }
 
+std::optional<std::int64_t> MapDatabase::find_map_id(const std::string& map) const {
+  Query q(st_->map_id, name_, "looking up map '" + map + "'");
+  q.bind(1, std::string_view(map));
+  if (q.step()) return q.i64(0);
+  return std::nullopt;
+}
+
 std::string MapDatabase::where(const std::string& map, const CellKey& key) const {
   return name_ + ": map '" + map + "' cell " + key_text(key);
 }
@@ -541,14 +551,33 @@ void MapDatabase::create_map(const std::string& name, const MapMetadata& metadat
       delete_map_rows(*old, "replacing map '" + name + "'");
       removed = true;
     }
-    Statement ins(db_, "INSERT INTO maps(name, cell_size, sensor, config_yaml, created_utc) VALUES (?1, ?2, ?3, ?4, ?5)",
+    // A map's id is never reused, not even after its map was removed (SQLite would hand out the largest id again):
+    // a reader that pinned a map by id (DatabaseCellStorage) then notices that the map it opened was replaced.
+    std::int64_t id = 1;
+    {
+      Statement next(db_,
+                     "SELECT max(coalesce((SELECT max(id) FROM maps), 0), "
+                     "coalesce((SELECT CAST(value AS INTEGER) FROM wiln_format WHERE key = 'last_map_id'), 0)) + 1",
+                     name_);
+      Query q(next, name_, "creating map '" + name + "'");
+      if (q.step()) id = q.i64(0);
+    }
+    Statement ins(db_,
+                  "INSERT INTO maps(id, name, cell_size, sensor, config_yaml, created_utc) VALUES (?6, ?1, ?2, ?3, ?4, ?5)",
                   name_);
     {
       Query q(ins, name_, "creating map '" + name + "'");
       q.bind(1, std::string_view(name)).bind(2, metadata.cell_size).bind(3, std::string_view(metadata.sensor));
-      q.bind(4, std::string_view(metadata.config_yaml)).bind(5, std::string_view(now_utc())).run();
+      q.bind(4, std::string_view(metadata.config_yaml)).bind(5, std::string_view(now_utc())).bind(6, id).run();
     }
-    const std::int64_t id = sqlite3_last_insert_rowid(db_);
+    {
+      Statement last(db_,
+                     "INSERT INTO wiln_format(key, value) VALUES ('last_map_id', ?1) "
+                     "ON CONFLICT (key) DO UPDATE SET value = excluded.value",
+                     name_);
+      Query q(last, name_, "creating map '" + name + "'");
+      q.bind(1, std::string_view(std::to_string(id))).run();
+    }
     Statement meta(db_, "INSERT INTO map_metadata(map_id, key, value) VALUES (?1, ?2, ?3)", name_);
     for (const auto& [k, v] : metadata.extra) {
       Query q(meta, name_, "writing the metadata of map '" + name + "'");

@@ -18,6 +18,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -124,12 +125,18 @@ class MapDatabase {
   void rename_map(const std::string& from, const std::string& to, bool replace = false);
   // The name a replacement of map `name` is built under until it is complete (then rename_map(…, name, true)):
   // a build or teach that fails or is interrupted leaves the old map as it was.
-  static std::string staging_name(const std::string& name) { return name + " (replacement in progress)"; }
+  // (Names are limited to 256 bytes; a staging name may exceed that by its suffix, so that any map can be replaced.)
+  static constexpr std::string_view kStagingSuffix = " (replacement in progress)";
+  static std::string staging_name(const std::string& name) { return name + std::string(kStagingSuffix); }
   // The name a build or teach of map `name` writes under: its staging name when it replaces an existing map.
   std::string name_to_build(const std::string& name, bool replace) const {
     return replace && has_map(name) ? staging_name(name) : name;
   }
   void set_metadata(const std::string& map, const std::string& key, const std::string& value);
+  // The map's id: never reused in a file, so it tells a map from a later map of the same name (a replacement).
+  // Throws for an unknown map.
+  std::int64_t map_id(const std::string& map) const;
+  std::optional<std::int64_t> find_map_id(const std::string& map) const;  // nullopt for an unknown map
 
   // Cells: a PointCloud with any descriptors, stored bit-exact (compressed, checksummed). Writing a key again
   // replaces it; an empty cloud erases the cell. write_cells is one transaction.
@@ -180,7 +187,6 @@ class MapDatabase {
   void initialize_schema();
   void verify_format();
   void require_writable(const std::string& doing) const;
-  std::int64_t map_id(const std::string& map) const;  // throws for an unknown map
   [[noreturn]] void unknown_map(const std::string& map) const;
   std::string where(const std::string& map, const CellKey& key) const;
 
