@@ -61,6 +61,8 @@ register:                          # `wiln register` only: a pair without the 10
 # Frames: world (z up, yaw 0 and origin at the start), robot (x forward, z up); extrinsics are
 # T_robot_sensor as "x y z roll pitch yaw" (m, rad; R = Rz(yaw)·Ry(pitch)·Rx(roll)), p_robot = T · p_sensor.
 prior:
+  max_time_jump: 1.0         # s; an IMU or wheel sample stamped this much after the previous one is held until the
+                             # next shows a real gap (it continues from it) or a wrong stamp (dropped, warned)
   madgwick:
     gain: 0.02               # β of Madgwick et al. 2011 (eq. 44). imu_filter_madgwick's default is 0.1: faster
                              # roll/pitch convergence (30° in ≈2.5 s), but a tracked robot's vibration passes
@@ -72,7 +74,8 @@ prior:
     max_dt: 0.05             # s; a longer step between IMU samples is a gap: counted, warned, integrated
     init_samples: 20         # IMU samples whose mean specific force gives the initial roll/pitch (yaw 0)
     estimate_gyro_bias: true # when that window is stationary, its mean gyro rate is taken as the bias
-    stationary_gyro: 0.02    # rad/s; stationary if the RMS of ‖ω‖ over the window is below this ...
+    stationary_gyro: 0.02    # rad/s; stationary if the RMS spread of ω about its mean over the window is below this,
+    max_gyro_bias: 0.1       # rad/s; ... its mean rate (taken as the bias) below this (more is a turn) ...
     stationary_accel: 0.2    # m/s²; ... and the standard deviation of ‖a‖ is below this
     compensate_centripetal: true  # subtract ω × (v_wheels + ω × r_imu) from the accelerometer first: turning
                              # at 1 rad/s and 1 m/s otherwise reads as a 5.8° roll
@@ -81,7 +84,8 @@ prior:
   odometry:
     track_width: 1.0         # m, effective skid-steer track B: ω = (v_right − v_left) / B (slip makes it
                              # larger than the geometric one; diagnostic only, yaw comes from the IMU)
-    scale: 1.0               # longitudinal factor s: v = s·(v_left + v_right)/2 (Warthog: ≈0.95 wheels, ≈0.63 tracks on snow)
+    scale: 1.0               # longitudinal factor s: v = s·(v_left + v_right)/2, and s·v of a body-velocity twist
+                             # (nav_msgs/Odometry) (Warthog: ≈0.95 wheels, ≈0.63 tracks on snow)
     timeout: 0.5             # s; a wheel sample older than this is stale: the prior stops translating (warned)
   extrinsics:
     robot_to_lidar: [0, 0, 0, 0, 0, 0]  # T_robot_lidar, x y z roll pitch yaw

@@ -7,7 +7,9 @@
 
 #include "prior_sim.hpp"
 #include "test_support.hpp"
+#include "wiln/core/error.hpp"
 #include "wiln/prior/madgwick.hpp"
+#include "wiln/prior/prior_integrator.hpp"
 
 using namespace wiln;
 using namespace wiln::prior;
@@ -142,6 +144,66 @@ TEST(Madgwick, InitialisesFromGravityAndEstimatesBiasOnAStationaryStart) {
       EXPECT_GT(std::abs(yaw), 25.0 * kDeg);  // 0.01 rad/s for 60 s = 34°: the bias really is there
     }
   }
+}
+
+TEST(Madgwick, ABiasBeyondTheStationaryThresholdIsStillEstimated) {
+  // A cheap gyro biased 0.03 rad/s (1.7°/s) about z, still: the RMS of ‖ω‖ (0.03) exceeds stationary_gyro
+  // (0.02), so the window used to be judged "moving" and the bias never estimated (1.7°/s of yaw drift). Its
+  // spread about the mean is only the noise: still, bias estimated. A window turning at 0.2 rad/s is not still.
+  WILN_SEEDED_RNG();
+  std::normal_distribution<double> gn(0.0, 0.003);
+  for (const double rate : {0.03, 0.2}) {
+    std::vector<ImuSample> window;
+    for (int k = 0; k < 50; ++k) {
+      ImuSample s;
+      s.t = k * 0.01;
+      s.gyro = Eigen::Vector3d(gn(rng), gn(rng), rate + gn(rng));
+      s.accel = Eigen::Vector3d(0, 0, 9.80665);
+      window.push_back(s);
+    }
+    MadgwickFilter f{MadgwickOptions{}};
+    const bool still = f.initialize(window);
+    if (rate < 0.1) {
+      EXPECT_TRUE(still);
+      EXPECT_NEAR(f.gyro_bias().z(), rate, 2e-3);
+    } else {
+      EXPECT_FALSE(still) << "a turn at " << rate << " rad/s is not a bias";
+      EXPECT_EQ(f.gyro_bias().norm(), 0.0);
+    }
+  }
+}
+
+TEST(Madgwick, AnAccelerometerInGIsRefusedAndAWarmUpWindowRetried) {
+  // An IMU that reports in g (≈ 1 at rest): refused at initialisation with a message about units (before, it
+  // passed, and every later sample was skipped as "not 1 g": a gyro-only attitude).
+  std::vector<ImuSample> in_g;
+  for (int k = 0; k < 20; ++k) {
+    ImuSample s;
+    s.t = k * 0.01;
+    s.accel = Eigen::Vector3d(0, 0, 1.0);
+    in_g.push_back(s);
+  }
+  MadgwickFilter f{MadgwickOptions{}};
+  try {
+    f.initialize(in_g);
+    ADD_FAILURE() << "an accelerometer in g was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("must report m/s^2"), std::string::npos) << e.what();
+  }
+  // Through the prior: a driver's warm-up (20 samples of zero acceleration) does not end the run; the next good
+  // window initialises it.
+  Warnings counted([](const std::string&) {});
+  PriorIntegrator integ(IntegratorOptions{}, &counted);
+  for (int k = 0; k < 60; ++k) {
+    ImuSample s;
+    s.t = k * 0.01;
+    s.accel = k < 20 ? Eigen::Vector3d::Zero() : Eigen::Vector3d(0, 0, 9.80665);
+    EXPECT_NO_THROW(integ.add_imu(s)) << k;
+  }
+  EXPECT_EQ(counted.count("imu_init_rejected"), 1);
+  EXPECT_TRUE(integ.filter().initialized());
+  EXPECT_TRUE(integ.trajectory().covers(0.5));
+  EXPECT_FALSE(integ.trajectory().covers(0.1));
 }
 
 TEST(Madgwick, AccelerationFarFromOneGSkipsTheCorrection) {

@@ -75,6 +75,49 @@ TEST(Odometry, ScaleFactorShortensTheDistance) {
   EXPECT_NEAR(integ.trajectory().at(10.0).translation().x(), 6.3, 1e-9);
 }
 
+TEST(Odometry, ScaleFactorAppliesToABodyVelocityTwistToo) {
+  // nav_msgs/Odometry from a base controller is wheel speed as well: odometry.scale must not be ignored there.
+  sim::Motion twist_says;
+  twist_says.v = {1.0, 0, 0};
+  WheelData w;
+  for (int k = 0; k <= 100; ++k) w.body.push_back({k * 0.1, twist_says.v, 0.0});
+  IntegratorOptions o;
+  o.odometry.scale = 0.63;
+  const PriorIntegrator integ = run_prior(twist_says.imu_stream(10.0), w, o);
+  EXPECT_NEAR(integ.trajectory().at(10.0).translation().x(), 6.3, 1e-9);
+}
+
+// One message stamped 100 s in the future (a driver's glitch) must not stop the stream: before, every correct
+// sample after it was "out of order" — the IMU prior ended there, and the glitch's wheel speed was held for 100 s.
+TEST(Odometry, AMessageStampedInTheFutureIsDroppedAndARealGapIsKept) {
+  sim::Motion still;  // at rest, facing +x
+  Warnings counted([](const std::string&) {});
+  PriorIntegrator integ(IntegratorOptions{}, &counted);
+  auto imu = still.imu_stream(10.0);
+  for (const auto& s : imu) {
+    if (s.t > 3.0 && s.t < 3.011) {  // the glitches, once each: an IMU sample and a wheel sample at +100 s
+      ImuSample g = s;
+      g.t += 100.0;
+      integ.add_imu(g);
+      integ.add_body_velocity({s.t + 100.0, Eigen::Vector3d(1.0, 0, 0), 0.0});
+    }
+    integ.add_imu(s);
+    if (std::lround(s.t * 100) % 5 == 0) integ.add_body_velocity({s.t, Eigen::Vector3d::Zero(), 0.0});
+  }
+  EXPECT_NEAR(integ.trajectory().end_time(), 10.0, 1e-9);  // the IMU went on to the end
+  EXPECT_LT(integ.trajectory().at(10.0).translation().norm(), 1e-9);  // and the robot never moved
+  EXPECT_EQ(counted.count("imu_time_glitch"), 1);
+  EXPECT_EQ(counted.count("wheel_time_glitch"), 1);
+  EXPECT_EQ(counted.count("imu_out_of_order"), 0);
+  // A real 2 s gap: the sample after it continues from it, so it is kept (and the gap is a gap).
+  PriorIntegrator gap(IntegratorOptions{}, &counted);
+  for (const auto& s : imu)
+    if (s.t < 4.0 || s.t > 6.0) gap.add_imu(s);
+  EXPECT_NEAR(gap.trajectory().end_time(), 10.0, 1e-9);
+  EXPECT_FALSE(gap.trajectory().covers(5.0));
+  EXPECT_EQ(counted.count("imu_time_glitch"), 1);  // (no new one)
+}
+
 TEST(Odometry, PureRotationStaysInPlace) {
   sim::Motion m;
   m.w = {0, 0, 1.0};

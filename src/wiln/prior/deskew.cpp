@@ -1,5 +1,6 @@
 #include "wiln/prior/deskew.hpp"
 
+#include <memory>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -80,7 +81,8 @@ double deskew_points(PointCloud& cloud, std::span<const double> offsets, double 
 }
 
 Deskewer::Deskewer(DeskewOptions options, const Isometry3& robot_to_lidar, Warnings* warnings)
-    : opt_(std::move(options)), T_robot_lidar_(robot_to_lidar), warnings_(warnings ? warnings : &own_warnings_) {}
+    : opt_(std::move(options)), T_robot_lidar_(robot_to_lidar), own_warnings_(warnings ? nullptr : std::make_shared<Warnings>()),
+      warnings_(warnings ? warnings : own_warnings_.get()) {}
 
 DeskewReport Deskewer::apply(PointCloud& cloud, const TrajectoryBuffer& trajectory) {
   DeskewReport rep;

@@ -11,6 +11,8 @@
 #include <span>
 #include <string>
 
+#include <memory>
+
 #include "wiln/core/point_cloud.hpp"
 #include "wiln/core/transform.hpp"
 #include "wiln/prior/point_times.hpp"
@@ -61,8 +63,9 @@ class Deskewer {
  private:
   DeskewOptions opt_;
   Isometry3 T_robot_lidar_;
+  // Owned when none was given; on the heap so that a copied or moved object still points at live warnings.
+  std::shared_ptr<Warnings> own_warnings_;
   Warnings* warnings_;
-  Warnings own_warnings_;
 };
 
 }  // namespace wiln::prior

@@ -62,8 +62,13 @@ bool MadgwickFilter::initialize(std::span<const ImuSample> window) {
   if (n == 0) throw Error("Madgwick: no finite IMU sample to initialise the attitude from");
   const double mean_n = n_sum / n;
   const double std_n = std::sqrt(std::max(0.0, n2_sum / n - mean_n * mean_n));
-  // RMS rather than the largest rate: one noise spike must not turn a standstill into motion.
-  const bool stationary = n >= 2 && std::sqrt(w2_sum / n) < opt_.stationary_gyro && std_n < opt_.stationary_accel;
+  // The spread of the rate about its mean (RMS, so that one noise spike does not turn a standstill into motion),
+  // not its magnitude: the magnitude includes the bias, and a gyro biased beyond stationary_gyro would otherwise
+  // never be found still and never get its bias estimated. A mean rate beyond max_gyro_bias is a turn, not a bias.
+  const Eigen::Vector3d w_mean = w_sum / n;
+  const double w_spread = std::sqrt(std::max(0.0, w2_sum / n - w_mean.squaredNorm()));
+  const bool stationary = n >= 2 && w_spread < opt_.stationary_gyro && w_mean.norm() < opt_.max_gyro_bias &&
+                          std_n < opt_.stationary_accel;
 
   // Pass 2: mean specific force in the frame of the first sample. Still: a plain mean (rotating it by the
   // gyro would only integrate the bias). Moving: each sample is rotated back by the gyro-integrated rotation
@@ -78,9 +83,13 @@ bool MadgwickFilter::initialize(std::span<const ImuSample> window) {
     a_sum += q_first_i * s.accel;
   }
   const Eigen::Vector3d a_mean = a_sum / n;
-  if (a_mean.norm() < 0.1 * opt_.gravity)
+  // Gravity within ±50 %: an accelerometer reporting in g (≈ 1) would otherwise pass, and every later sample
+  // would be skipped as "not gravity" by the accel_rejection test: a gyro-only attitude that drifts in roll/pitch.
+  if (!(std::abs(a_mean.norm() / opt_.gravity - 1.0) <= 0.5))
     throw Error("Madgwick: mean acceleration of the initial window is " + fmt("%.3g", a_mean.norm()) +
-                " m/s^2, not gravity: cannot find 'down' (wrong units?)");
+                " m/s^2, not gravity (" + fmt("%.5g", opt_.gravity) +
+                "): the accelerometer must report m/s^2 (one in g reads about 1), and the robot be at rest or "
+                "driving smoothly");
   // The attitude holds at the window's first sample; the caller integrates the rest of the window.
   initialize(attitude_from_gravity(a_mean), first->t, first->gyro);
   if (stationary && opt_.estimate_gyro_bias) bias_ = w_sum / n;

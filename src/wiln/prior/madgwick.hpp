@@ -34,7 +34,8 @@ struct MadgwickOptions {
   double max_dt = 0.05;            // s: a larger step between samples is a gap (counted and reported)
   int init_samples = 20;           // accelerometer samples averaged for the initial roll/pitch
   bool estimate_gyro_bias = true;  // take the gyro mean of a stationary initial window as its bias
-  double stationary_gyro = 0.02;   // rad/s: the initial window is stationary if the RMS of ‖ω‖ is below this
+  double stationary_gyro = 0.02;   // rad/s: the initial window is stationary if the RMS spread of ω about its mean is below this
+  double max_gyro_bias = 0.1;      // rad/s: ... its mean rate (the bias estimate) below this (more is a turn) ...
   double stationary_accel = 0.2;   // m/s²: ... and the std of ‖a‖ is below this
 };
 

@@ -13,6 +13,7 @@ Isometry3 read_xyz_rpy(config::Section& s, const std::string& key) {
 
 PriorConfig read_prior_config(config::Section s) {
   PriorConfig c;
+  c.integrator.max_time_jump = s.number("max_time_jump", c.integrator.max_time_jump, 0.01, 3600.0);
   {
     auto m = s.child("madgwick");
     auto& o = c.integrator.madgwick;
@@ -23,6 +24,7 @@ PriorConfig read_prior_config(config::Section s) {
     o.init_samples = m.integer("init_samples", o.init_samples, 1, 10000);
     o.estimate_gyro_bias = m.flag("estimate_gyro_bias", o.estimate_gyro_bias);
     o.stationary_gyro = m.number("stationary_gyro", o.stationary_gyro, 0.0, 1.0);
+    o.max_gyro_bias = m.number("max_gyro_bias", o.max_gyro_bias, 0.0, 1.0);
     o.stationary_accel = m.number("stationary_accel", o.stationary_accel, 0.0, 10.0);
     c.integrator.compensate_centripetal = m.flag("compensate_centripetal", c.integrator.compensate_centripetal);
     c.integrator.compensate_linear_acceleration =

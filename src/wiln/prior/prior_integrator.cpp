@@ -1,5 +1,8 @@
 #include "wiln/prior/prior_integrator.hpp"
 
+#include "wiln/core/error.hpp"
+
+#include <memory>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -9,20 +12,49 @@ namespace wiln::prior {
 
 PriorIntegrator::PriorIntegrator(IntegratorOptions options, Warnings* warnings)
     : opt_(options),
-      warnings_(warnings ? warnings : &own_warnings_),
+      own_warnings_(warnings ? nullptr : std::make_shared<Warnings>()),
+      warnings_(warnings ? warnings : own_warnings_.get()),
       filter_(options.madgwick, warnings_),
       traj_(options.trajectory),
-      q_imu_robot_(Eigen::Quaterniond(options.robot_to_imu.linear()).conjugate().normalized()) {
+      q_imu_robot_(Eigen::Quaterniond(options.robot_to_imu.linear()).conjugate().normalized()),
+      imu_gate_(options.max_time_jump),
+      wheel_gate_(options.max_time_jump) {
   init_window_.reserve(static_cast<std::size_t>(std::max(1, opt_.madgwick.init_samples)));
 }
 
-void PriorIntegrator::add_wheels(const WheelSample& w) { add_body_velocity(skid_steer(w, opt_.odometry)); }
+namespace {
+// After the gate dropped a held sample: what it was, once per stream (Warnings counts the rest).
+void warn_jump(Warnings& w, const char* stream, JumpVerdict v, double held_t, double last_t) {
+  if (v != JumpVerdict::DroppedGlitch) return;
+  char buf[240];
+  std::snprintf(buf, sizeof buf,
+                "%s sample stamped %.6f s (%.3f s after the one before) dropped: the next sample continued from before "
+                "it, so its stamp was wrong (prior.max_time_jump)",
+                stream, held_t, held_t - last_t);
+  w.warn(std::string(stream) + "_time_glitch", buf);
+}
+}  // namespace
 
-void PriorIntegrator::add_body_velocity(const BodyVelocity& v) {
+void PriorIntegrator::add_wheels(const WheelSample& w) { add_checked_velocity(skid_steer(w, opt_.odometry)); }
+
+void PriorIntegrator::add_body_velocity(const BodyVelocity& in) {
+  BodyVelocity v = in;
+  v.linear *= opt_.odometry.scale;  // (skid_steer scales wheel speeds the same way)
+  add_checked_velocity(v);
+}
+
+void PriorIntegrator::add_checked_velocity(const BodyVelocity& v) {
   if (!std::isfinite(v.t) || !v.linear.allFinite() || !std::isfinite(v.yaw_rate)) {
     warnings_->warn("wheel_non_finite", "wheel / body-velocity sample with a non-finite value rejected");
     return;
   }
+  const std::optional<double> last = velocity_ ? std::optional<double>(velocity_->t) : std::nullopt;
+  const auto held = wheel_gate_.held_time();
+  const JumpVerdict verdict = wheel_gate_.push(v, last, [&](const BodyVelocity& x) { add_velocity(x); });
+  if (held && last) warn_jump(*warnings_, "wheel", verdict, *held, *last);
+}
+
+void PriorIntegrator::add_velocity(const BodyVelocity& v) {
   if (velocity_ && !(v.t > velocity_->t)) {
     char buf[160];
     std::snprintf(buf, sizeof buf, "wheel sample at t=%.6f s rejected: not after the previous one (%.6f s)", v.t,
@@ -96,20 +128,41 @@ ImuSample PriorIntegrator::compensated(const ImuSample& s) const {
 }
 
 int PriorIntegrator::add_imu(const ImuSample& s) {
+  if (!std::isfinite(s.t) || !s.gyro.allFinite() || !s.accel.allFinite()) {
+    filter_.update(s);  // counts and warns
+    return 0;
+  }
+  std::optional<double> last;
+  if (!init_window_.empty()) last = init_window_.back().t;
+  else if (filter_.initialized()) last = filter_.time();
+  const auto held = imu_gate_.held_time();
+  int added = 0;
+  const JumpVerdict verdict = imu_gate_.push(s, last, [&](const ImuSample& x) { add_imu_now(x, added); });
+  if (held && last) warn_jump(*warnings_, "imu", verdict, *held, *last);
+  return added;
+}
+
+void PriorIntegrator::add_imu_now(const ImuSample& s, int& added) {
   if (!filter_.initialized()) {
-    // Non-finite samples never enter the window (they would poison the gravity mean).
-    if (!std::isfinite(s.t) || !s.gyro.allFinite() || !s.accel.allFinite()) {
-      filter_.update(s);  // counts and warns
-      return 0;
-    }
+    // (Non-finite samples never get here: they would poison the gravity mean.)
     if (!init_window_.empty() && !(s.t > init_window_.back().t)) {
       warnings_->warn("imu_out_of_order", "IMU sample rejected during initialisation: not after the previous one");
-      return 0;
+      return;
     }
     init_window_.push_back(s);
     init_compensated_.push_back(compensated(s));  // with the wheel velocity known at this sample's time
-    if (static_cast<int>(init_window_.size()) < std::max(1, opt_.madgwick.init_samples)) return 0;
-    stationary_start_ = filter_.initialize(init_compensated_);
+    if (static_cast<int>(init_window_.size()) < std::max(1, opt_.madgwick.init_samples)) return;
+    try {
+      stationary_start_ = filter_.initialize(init_compensated_);
+    } catch (const Error& e) {
+      // A driver warming up (zero or garbage accelerations for its first messages) must not end the run: the
+      // window is dropped and the next init_samples samples are tried. A sensor that never reads gravity keeps
+      // the prior uninitialised, and this warning says why.
+      warnings_->warn("imu_init_rejected", std::string(e.what()) + " (window dropped; trying the next samples)");
+      init_window_.clear();
+      init_compensated_.clear();
+      return;
+    }
     // The world frame's yaw is arbitrary without a magnetometer: anchor it to the robot's heading at the
     // start (an IMU mounted with a yaw offset would otherwise start the robot at that yaw).
     const double yaw0 = yaw_of(robot_attitude().toRotationMatrix());
@@ -118,14 +171,14 @@ int PriorIntegrator::add_imu(const ImuSample& s) {
     // The rest of the window is integrated now (its translation with the newest wheel velocity: the window
     // is 0.2 s long by default).
     for (std::size_t i = 1; i < init_window_.size(); ++i) step(init_window_[i]);
-    const int n = static_cast<int>(init_window_.size());
+    added += static_cast<int>(init_window_.size());
     init_window_.clear();
     init_compensated_.clear();
-    return n;
+    return;
   }
   const std::size_t before = traj_.size();
   step(s);
-  return static_cast<int>(traj_.size() - before);
+  added += static_cast<int>(traj_.size() - before);
 }
 
 void PriorIntegrator::step(const ImuSample& s) {

@@ -7,11 +7,13 @@
 // Streams: wheel / body-velocity samples are held (zero-order) until the next one; an IMU sample uses the
 // newest one at or before its own time, so feed both streams in time order.
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <vector>
 
 #include "wiln/core/transform.hpp"
 #include "wiln/prior/madgwick.hpp"
+#include "wiln/prior/time_jump_gate.hpp"
 #include "wiln/prior/samples.hpp"
 #include "wiln/prior/trajectory_buffer.hpp"
 #include "wiln/prior/warnings.hpp"
@@ -35,14 +37,20 @@ struct IntegratorOptions {
   // this prior, §3.2) is tilted by exactly that much (measured in the simulator: 3.8° pitch error and 1 m of
   // teach drift within 6 m of the start without it).
   bool compensate_linear_acceleration = true;
+  // s: an IMU or wheel sample stamped more than this after the previous one is held until the next sample
+  // shows whether it was a real gap (the next continues from it) or a mis-stamped message (the next continues
+  // from before it: dropped and warned). Without this, one message stamped in the future stops the stream.
+  double max_time_jump = 1.0;
 };
 
 class PriorIntegrator {
  public:
   explicit PriorIntegrator(IntegratorOptions options = {}, Warnings* warnings = nullptr);
 
-  void add_wheels(const WheelSample& w);          // through skid_steer()
-  void add_body_velocity(const BodyVelocity& v);  // e.g. nav_msgs/Odometry twist
+  void add_wheels(const WheelSample& w);          // through skid_steer() (odometry.scale applied there)
+  // A body-velocity twist (e.g. nav_msgs/Odometry from a base controller): odometry.scale is applied to its
+  // linear part, as to wheel speeds (the base controller does not know the tracks' slip on snow either).
+  void add_body_velocity(const BodyVelocity& v);
   // One IMU sample. The first init_samples samples are buffered to initialise the attitude, then their
   // poses are emitted; afterwards each accepted sample appends one pose. Returns how many poses were added.
   int add_imu(const ImuSample& s);
@@ -59,14 +67,18 @@ class PriorIntegrator {
 
  private:
   void step(const ImuSample& s);
+  void add_imu_now(const ImuSample& s, int& added);  // past the jump gate
+  void add_checked_velocity(const BodyVelocity& v);  // finite check, then the jump gate
+  void add_velocity(const BodyVelocity& v);          // past the jump gate, already scaled
   Eigen::Quaterniond robot_attitude() const;  // q_world_robot from the filter's q_world_imu
   Eigen::Vector3d body_velocity_at(double t);       // counts and warns when missing / stale
   Eigen::Vector3d fresh_velocity(double t) const;     // zero when missing / stale, silently
   ImuSample compensated(const ImuSample& s) const;   // centripetal term removed (when enabled)
 
   IntegratorOptions opt_;
+  // Owned when none was given; on the heap so that a copied or moved object still points at live warnings.
+  std::shared_ptr<Warnings> own_warnings_;
   Warnings* warnings_;
-  Warnings own_warnings_;
   MadgwickFilter filter_;
   TrajectoryBuffer traj_;
   Eigen::Quaterniond q_imu_robot_;
@@ -77,6 +89,8 @@ class PriorIntegrator {
   bool stationary_start_ = false;
   std::int64_t stale_steps_ = 0;
   std::optional<double> first_query_;  // time of the first pose integrated (before any wheel sample)
+  TimeJumpGate<ImuSample> imu_gate_;
+  TimeJumpGate<BodyVelocity> wheel_gate_;
 };
 
 }  // namespace wiln::prior
