@@ -1,5 +1,6 @@
 #include "bag_replay.hpp"
 
+#include <cstdio>
 #include <deque>
 #include <map>
 #include <optional>
@@ -115,7 +116,11 @@ void replay_bag(const BagReplayPlan& plan, closed_loop::Replay& replay,
       progress(total > 0 ? static_cast<double>(done) / static_cast<double>(total) : 1.0,
                std::to_string(done) + "/" + std::to_string(total) + " messages");
   };
-  reader.read(subs, ro);
+  for (const auto& [topic, st] : reader.read(subs, ro))
+    if (st.dropped_invalid > 0)
+      std::fprintf(stderr, "wiln: warning: bag: %lld messages on %s dropped%s%s\n",
+                   static_cast<long long>(st.dropped_invalid), topic.c_str(), st.first_invalid.empty() ? "" : "; the first: ",
+                   st.first_invalid.c_str());
 }
 
 #else

@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <cstring>
+#include <limits>
+#include <vector>
 
 #include "msgs.hpp"
 #include "ros_test_util.hpp"
@@ -95,6 +97,57 @@ TEST(BagErrors, CorruptChunkData) {
     detected += !e.empty();
   }
   EXPECT_EQ(detected, 5);
+}
+
+TEST(BagErrors, AChunkDeclaringGigabytesIsCorruptNotAnAllocation) {
+  // The uncompressed size in a chunk's header is damaged to ≈ 4 GiB: an error naming the bag, before any
+  // allocation of that size (before, a bare std::bad_alloc or the OOM killer).
+  WILN_REQUIRE_DATA("robot_localization/test1.bag");
+  TempDir tmp;
+  std::string bad = wiln::test::read_bytes(data_path_);
+  const std::size_t chunk = bad.find("compression=bz2");
+  ASSERT_NE(chunk, std::string::npos);
+  const std::size_t size = bad.find("size=", chunk > 64 ? chunk - 64 : 0);
+  ASSERT_NE(size, std::string::npos);
+  ASSERT_LT(size, chunk + 64);
+  for (int i = 0; i < 4; ++i) bad[size + 5 + static_cast<std::size_t>(i)] = static_cast<char>(i == 0 ? 0xf0 : 0xff);
+  const auto p = tmp / "huge.bag";
+  wiln::test::write_bytes(p, bad);
+  const std::string e = error_of<FileError>([&] { read_everything(p); });
+  std::printf("[ reported ] %s\n", e.c_str());
+  EXPECT_TRUE(has(e, "huge.bag")) << e;
+  EXPECT_TRUE(has(e, "not a plausible chunk") || has(e, "corrupt")) << e;
+}
+
+TEST(BagErrors, OneSweepWithUnusableTimesIsDroppedNotTheBag) {
+  // Three sweeps, the middle one with a NaN per-point time (a driver's hiccup): the other two are read, the bad
+  // one is counted with its reason (before, it ended the whole replay).
+  TempDir tmp;
+  const auto p = tmp / "sweeps.bag";
+  {
+    BagWriter w(p);
+    for (int k = 0; k < 3; ++k) {
+      PointCloud c(2);
+      c.points() << 1, 2, 3, 4, 5, 6;
+      c.stamp = 100.0 + 0.1 * k;
+      c.frame = "lidar";
+      auto& t = c.add_descriptor(descriptor::kTime, 1);
+      t(0, 0) = 0.0f;
+      t(0, 1) = k == 1 ? std::numeric_limits<float>::quiet_NaN() : 0.05f;
+      w.write_cloud("/points", c);
+    }
+    w.close();
+  }
+  BagReader r(p);
+  Subscriptions subs;
+  std::vector<double> stamps;
+  subs.clouds["/points"] = [&](PointCloud&& c) { stamps.push_back(c.stamp); };
+  const auto stats = r.read(subs, {});
+  ASSERT_EQ(stamps.size(), 2u);
+  EXPECT_NEAR(stamps[0], 100.0, 1e-6);
+  EXPECT_NEAR(stamps[1], 100.2, 1e-6);
+  EXPECT_EQ(stats.at("/points").dropped_invalid, 1);
+  EXPECT_TRUE(has(stats.at("/points").first_invalid, "is nan")) << stats.at("/points").first_invalid;
 }
 
 TEST(BagErrors, MissingTopicAndWrongType) {

@@ -161,7 +161,7 @@ PointCloud convert_cloud(const CloudMessage& m, const CloudOptions& opt, const s
       if (!std::isfinite(v)) {
         std::ostringstream os;
         os << where << ": PointCloud2 time field '" << ft->name << "' is " << v << " at point " << i;
-        throw Error(os.str());
+        throw CloudTimeError(os.str());
       }
       lo = std::min(lo, v);
       hi = std::max(hi, v);
@@ -181,7 +181,7 @@ PointCloud convert_cloud(const CloudMessage& m, const CloudOptions& opt, const s
       os << where << ": PointCloud2 time field '" << ft->name << "' holds [" << lo << ", " << hi
          << "], neither offsets within ±" << opt.max_sweep << " s of the stamp nor absolute times around the stamp "
          << m.stamp;
-      throw Error(os.str());
+      throw CloudTimeError(os.str());
     }
     auto& t = cloud.add_descriptor(descriptor::kTime, 1);
     for (PointCloud::Index i = 0; i < k; ++i)

@@ -229,6 +229,13 @@ void verify_chunks(const std::filesystem::path& path, const RawScan& scan) {
     if (c.compression == "none") {
       plain.swap(raw);
     } else {
+      // The declared size is trusted only within reason: a damaged header must be an error, not a 4 GiB allocation.
+      // (rosbag writes chunks of ≈ 768 KiB; one message larger than that gets a chunk of its own. LZ4 expands at
+      // most 255×.)
+      constexpr std::uint64_t kMaxChunk = 1ull << 30;
+      if (c.size > kMaxChunk || (c.compression == "lz4" && c.size > 255ull * c.data_len + 64))
+        throw bad("declares " + std::to_string(c.size) + " bytes uncompressed from " + std::to_string(c.data_len) +
+                  " compressed: not a plausible chunk");
       plain.assign(c.size, 0);
       unsigned int out_len = c.size;
       if (c.compression == "bz2") {

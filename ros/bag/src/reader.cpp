@@ -358,7 +358,14 @@ std::map<std::string, TopicStats> BagReader::read(const Subscriptions& subs, con
           if (!t) break;
           cm.stamp = *t;
           CloudStats cs;
-          PointCloud cloud = convert_cloud(cm, opt.cloud, where, &cs);
+          PointCloud cloud;
+          try {
+            cloud = convert_cloud(cm, opt.cloud, where, &cs);
+          } catch (const CloudTimeError& e) {  // one bad sweep, not a bad bag: dropped, counted, the first one said
+            ++ts.dropped_invalid;
+            if (ts.first_invalid.empty()) ts.first_invalid = e.what();
+            break;
+          }
           ts.points_dropped += cs.dropped_non_finite + cs.dropped_zero;
           ++ts.messages;
           subs.clouds.at(topic)(std::move(cloud));

@@ -118,12 +118,29 @@ class Mapper {
   // ---- sensors ----
   void on_imu(const boost::shared_ptr<const rosmsg::Imu>& msg) {
     const auto s = imu_from_msg(*msg, 0);
-    if (!(s.t > last_imu_t_) || !s.gyro.allFinite() || !s.accel.allFinite()) {
-      ++dropped_imu_;  // out of order, duplicated or invalid: the prior needs increasing finite samples
+    if (!std::isfinite(s.t) || !(s.t > 0) || !s.gyro.allFinite() || !s.accel.allFinite()) {
+      ++dropped_imu_;
+      ROS_WARN_THROTTLE(10.0, "wiln_mapper: %lld IMU messages dropped so far: a zero stamp or a non-finite value",
+                        static_cast<long long>(dropped_imu_));
       return;
     }
-    last_imu_t_ = s.t;
     if (!has_session()) return;
+    // Order, duplicates and a single mis-stamped message are the prior's (prior.max_time_jump). What it cannot
+    // survive is its clock going back for good — a bag played again without restarting the mapper, a clock
+    // step — so that is detected here and said, instead of every sample being dropped in silence.
+    if (prior_ready() && s.t < prior_newest() - 1.0) {
+      if (++imu_backwards_ == 50) {
+        char b[320];
+        std::snprintf(b, sizeof b,
+                      "IMU: stamps went back by %.3f s and stayed there (a bag played again without restarting the "
+                      "mapper, or a clock step): this session cannot go on; stop_recording / clear_trajectory, then "
+                      "start again",
+                      prior_newest() - s.t);
+        report_error(s.t, b);
+      }
+      return;
+    }
+    imu_backwards_ = 0;
     try {
       teach_ ? teach_->add_imu(s) : loc_->add_imu(s);
       if (!localized() && prior_ready()) start_session();
@@ -131,7 +148,7 @@ class Mapper {
     } catch (const std::exception& e) {
       report_error(s.t, std::string("IMU: ") + e.what());
     }
-    try_process();
+    guarded_try_process();
   }
 
   void on_wheels(const boost::shared_ptr<const rosmsg::Odometry>& msg) {
@@ -150,6 +167,10 @@ class Mapper {
 
   void on_points(const boost::shared_ptr<const rosmsg::PointCloud2>& msg) {
     const double t = rosmsg::seconds(msg->header.stamp);
+    if (!(t > 0)) {  // a node that built the message without copying the header: no time to deskew or localize at
+      report_error(t, "points: header stamp is 0 (a filter or nodelet that does not copy the header?): sweep ignored");
+      return;
+    }
     try {
       PointCloud c = cloud_from_msg(*msg, "points (stamp " + std::to_string(t) + ")", 0);
       if (!has_session()) {
@@ -158,21 +179,55 @@ class Mapper {
       }
       pending_.push_back(std::move(c));
       while (static_cast<int>(pending_.size()) > s_.max_pending_sweeps) {
-        acknowledge(pending_.front().stamp, "dropped: the mapper is behind (more than ~max_pending_sweeps waiting)");
+        const PointCloud& old = pending_.front();
+        std::string why = "dropped: the mapper is behind (more than ~max_pending_sweeps waiting)";
+        // Waiting because the IMU never covers it, not because processing is slow: the clocks disagree.
+        if (localized() && sweep_end(old) > prior_newest() + 1.0) {
+          char b[240];
+          std::snprintf(b, sizeof b,
+                        "dropped: the sweep is stamped %.3f s after the newest IMU sample (lidar and IMU on different "
+                        "clocks?)",
+                        sweep_end(old) - prior_newest());
+          why = b;
+        }
+        acknowledge(old.stamp, why);
         pending_.pop_front();
       }
     } catch (const std::exception& e) {
       report_error(t, std::string("points: ") + e.what());
       return;
     }
-    try_process();
+    guarded_try_process();
+  }
+
+  static double sweep_end(const PointCloud& c) {
+    double end = c.stamp;
+    if (const auto* d = c.find(descriptor::kTime); d && d->data.size() > 0) end += d->data.maxCoeff();
+    return end;
+  }
+
+  // Sweeps that will not be processed (a new session, no session): each is acknowledged on diagnostics, as
+  // every sweep is (the simulator's lock-step waits for it).
+  void drop_pending(const std::string& why) {
+    for (const PointCloud& c : pending_) acknowledge(c.stamp, why);
+    pending_.clear();
+  }
+
+  // No exception may leave a callback: roscpp would end the node (and a teach's unsaved cells with it).
+  void guarded_try_process() {
+    try {
+      try_process();
+    } catch (const std::exception& e) {
+      report_error(pending_.empty() ? 0.0 : pending_.front().stamp, std::string("sweep: ") + e.what());
+      if (!pending_.empty()) pending_.pop_front();
+    }
   }
 
   // A sweep is processed once the prior covers its last point (deskewing needs the motion over the sweep).
   void try_process() {
     while (!pending_.empty()) {
       if (!has_session()) {
-        pending_.clear();
+        drop_pending("idle: no teach or repeat session, sweep ignored");
         return;
       }
       PointCloud& c = pending_.front();
@@ -181,9 +236,7 @@ class Mapper {
         pending_.pop_front();
         continue;
       }
-      double end = c.stamp;
-      if (const auto* d = c.find(descriptor::kTime); d && d->data.size() > 0) end += d->data.maxCoeff();
-      if (prior_newest() < end) return;
+      if (prior_newest() < sweep_end(c)) return;
       PointCloud sweep = std::move(c);
       pending_.pop_front();
       process(std::move(sweep));
@@ -310,7 +363,7 @@ class Mapper {
   void publish_diagnostics(double stamp, const teach_repeat::SweepLocalization& loc, double ms,
                            std::int64_t local_points) {
     rosmsg::DiagnosticArray a;
-    a.header.stamp = rosmsg::to_ros_time(stamp, "diagnostics");
+    a.header.stamp = rosmsg::to_ros_time(std::max(stamp, 1e-6), "diagnostics");
     rosmsg::DiagnosticStatus st;
     st.name = "wiln_mapper: registration";
     st.hardware_id = s_.robot_frame;
@@ -440,9 +493,29 @@ class Mapper {
       ROS_WARN("wiln_mapper: initialpose ignored: no map loaded");
       return;
     }
-    initial_pose_ = rosmsg::pose_of(m->pose.pose);
+    if (!m->header.frame_id.empty() && m->header.frame_id != s_.map_frame) {
+      ROS_WARN("wiln_mapper: initialpose ignored: given in frame '%s', the map frame is '%s'", m->header.frame_id.c_str(),
+               s_.map_frame.c_str());
+      return;
+    }
+    initial_pose_ = planar_on_path(rosmsg::pose_of(m->pose.pose));
     refused_.clear();
     if (loc_->prior_ready()) start_session();
+  }
+
+  // rviz's "2D Pose Estimate" gives x, y and yaw only (z = 0, level): the height, roll and pitch are those of the
+  // taught pose nearest to it (the robot stands on the same trail), so that a repeat starting on a slope or away
+  // from the map's z = 0 is not refused for a "jump" the operator never meant.
+  Isometry3 planar_on_path(const Isometry3& given) const {
+    if (path_.empty()) return given;
+    const Eigen::Vector2d xy = given.translation().head<2>();
+    std::size_t best = 0;
+    for (std::size_t i = 1; i < path_.size(); ++i)
+      if ((path_[i].pose.translation().head<2>() - xy).squaredNorm() <
+          (path_[best].pose.translation().head<2>() - xy).squaredNorm())
+        best = i;
+    const Eigen::Vector3d rpy = rpy_of(path_[best].pose.linear());
+    return from_xyz_rpy(xy.x(), xy.y(), path_[best].pose.translation().z(), rpy.x(), rpy.y(), yaw_of(given.linear()));
   }
 
   // ---- services ----
@@ -485,7 +558,8 @@ class Mapper {
       teach_ = std::make_unique<teach_repeat::TeachSession>(pipeline_, db, name, meta, param_bool("replace", s_.replace));
       teach_name_ = name;
       teach_db_ = db;
-      pending_.clear();
+      drop_pending("dropped: a teach starts");
+      imu_backwards_ = 0;
       imu_count_ = 0;
       rejected_ = 0;
       last_cause_.clear();
@@ -558,7 +632,8 @@ class Mapper {
       refused_.clear();
       localized_ = false;
       init_seen_ = init_good_ = 0;
-      pending_.clear();
+      drop_pending("dropped: a map was loaded");
+      imu_backwards_ = 0;
       last_cause_.clear();
       last_map_t_ = -1e9;
       publish_path();
@@ -617,7 +692,8 @@ class Mapper {
 
   std::deque<PointCloud> pending_;
   std::deque<bag::OdometrySample> odom_;
-  double last_imu_t_ = -1e300, last_map_t_ = -1e9;
+  double last_map_t_ = -1e9;
+  int imu_backwards_ = 0;  // IMU samples in a row stamped > 1 s before the prior's newest
   std::int64_t imu_count_ = 0, dropped_imu_ = 0, rejected_ = 0, errors_ = 0;
   std::string last_cause_, follower_state_ = "IDLE", last_status_;
 };
@@ -650,6 +726,10 @@ int main(int argc, char** argv) {
       [&](const YAML::Node&, const std::string& text, const std::string& origin) {
         pipeline = wiln::teach_repeat::read_pipeline_config(wiln::config::Document::from_string(text, origin), text);
       });
+  // Online, the prior's history is needed for a sweep or two (deskew, the map → odom transform): "keep
+  // everything" (the offline default) would grow by ≈ 23 MB an hour.
+  auto& history = pipeline.localizer.prior.integrator.trajectory.max_duration;
+  if (history == 0) history = 120.0;
   Mapper mapper(s, std::move(pipeline));
   ros::spin();
   return 0;

@@ -3,6 +3,7 @@
 // the mapper publishes at the prior's rate (pose), and stops the robot — zero cmd_vel — when the localization
 // goes stale (no accepted icp_odom for ~localization_timeout), on cancel_trajectory, at the goal, and on the
 // controller's own safety stops.
+#include <algorithm>
 #include <cstdio>
 #include <memory>
 #include <optional>
@@ -38,9 +39,24 @@ class Follower {
     services_.push_back(nh_.advertiseService("play_line", &Follower::play_line, this));
     services_.push_back(nh_.advertiseService("cancel_trajectory", &Follower::cancel_trajectory, this));
     set_state("IDLE");
+    // The pose comes from the mapper's IMU callback: when the mapper dies or the IMU stops, no pose comes at all,
+    // and a check inside on_pose would never run. This timer stops the robot then (it resumes with the poses).
+    watchdog_ = nh_.createTimer(ros::Duration(std::max(0.02, s_.localization_timeout / 5)), &Follower::on_watchdog, this);
   }
 
  private:
+  void on_watchdog(const ros::TimerEvent&) {
+    if (!playing_) return;
+    const ros::Time now = ros::Time::now();
+    if (last_pose_received_.isZero() || (now - last_pose_received_).toSec() > s_.localization_timeout) {
+      publish_cmd(0, 0);
+      char b[200];
+      std::snprintf(b, sizeof b, "STOPPED: no pose from the mapper for more than %.2f s (mapper down, or no IMU)",
+                    s_.localization_timeout);
+      set_state(b);
+    }
+  }
+
   using Req = rosmsg::Trigger::Request;
   using Res = rosmsg::Trigger::Response;
 
@@ -73,14 +89,17 @@ class Follower {
   void on_icp(const boost::shared_ptr<const rosmsg::Odometry>& m) { last_icp_ = rosmsg::seconds(m->header.stamp); }
 
   void on_pose(const boost::shared_ptr<const rosmsg::Odometry>& m) {
+    last_pose_received_ = ros::Time::now();
     if (!playing_ || !controller_) return;
     const double t = rosmsg::seconds(m->header.stamp);
     const Isometry3 pose = rosmsg::pose_of(m->pose.pose);
     if (!(t - last_icp_ <= s_.localization_timeout)) {
       // Stale localization: hold the robot; resume by itself once accepted sweeps come again.
       publish_cmd(0, 0);
+      // (A fixed text: the state is latched and logged on every change, and this repeats at the pose rate.)
       char b[160];
-      std::snprintf(b, sizeof b, "STOPPED: localization: no accepted registration for %.2f s", t - last_icp_);
+      std::snprintf(b, sizeof b, "STOPPED: localization: no accepted registration for more than %.2f s",
+                    s_.localization_timeout);
       set_state(b);
       return;
     }
@@ -152,6 +171,7 @@ class Follower {
     driven_ = rosmsg::Path();
     driven_.header.frame_id = s_.map_frame;
     playing_ = true;
+    last_pose_received_ = ros::Time::now();  // the watchdog counts from the start
     set_state("REPEATING");
     return reply(res, true, "repeating the loaded path (" + std::to_string(controller_->path().size()) + " poses, " +
                                 std::to_string(controller_->path().length()) + " m)");
@@ -169,6 +189,8 @@ class Follower {
   ros::Publisher cmd_pub_, planned_pub_, driven_pub_, state_pub_;
   ros::Subscriber path_sub_, pose_sub_, icp_sub_;
   std::vector<ros::ServiceServer> services_;
+  ros::Timer watchdog_;
+  ros::Time last_pose_received_;
   std::unique_ptr<control::OrthogonalExponentialController> controller_;
   rosmsg::Path planned_, driven_;
   bool playing_ = false;

@@ -332,6 +332,29 @@ TEST(RosNodes, TeachThroughServicesThenRepeatAgainstGroundTruth) {
     std::lock_guard<std::mutex> lock(obs.m);
     obs.phase = Observed::Teach;
   }
+  if (ok) {
+    // A PointCloud2 with a zero stamp while teaching (a nodelet that does not copy the header): reported, and the
+    // teach goes on (before, the exception left the callback and roscpp ended the mapper with the unsaved cells).
+    std::size_t before;
+    {
+      std::lock_guard<std::mutex> lock(obs.m);
+      before = obs.problems.size();
+    }
+    wiln::PointCloud c(3);
+    c.points() << 5, 6, 7, 0, 1, 2, 0, 0, 0;
+    c.stamp = 1.0;
+    c.frame = "lidar";
+    auto m = wiln::rosmsg::to_point_cloud2(c, "test cloud");
+    m.header.stamp = ros::Time();
+    bad_points.publish(m);
+    ok = wait_for("the mapper to report the zero stamp", 20s, [&] {
+      for (std::size_t i = before; i < obs.problems.size(); ++i)
+        if (obs.problems[i].find("header stamp is 0") != std::string::npos) return true;
+      return false;
+    });
+    EXPECT_TRUE(procs.running(mapper_pid)) << logs();
+    ok = ok && wait_for("still TEACHING", 10s, [&] { return obs.status == "TEACHING"; });
+  }
   ok = ok && call("/wiln_sim/drive_operator");
   const auto teach0 = std::chrono::steady_clock::now();
   // Hang guards, not speed limits: the simulator waits for the mapper's acknowledgement of each sweep, so the

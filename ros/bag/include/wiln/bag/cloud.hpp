@@ -20,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include "wiln/core/error.hpp"
 #include "wiln/core/point_cloud.hpp"
 
 namespace wiln::bag {
@@ -56,8 +57,14 @@ struct CloudStats {
   std::string time_field;  // the field the per-point time came from ("" when none)
 };
 
+// An unusable per-point time in one message (a non-finite value, a span no sweep has): that message is bad, the
+// stream is not — a reader drops it and goes on (a layout error is a wiln::Error: the stream itself is wrong).
+struct CloudTimeError : Error {
+  using Error::Error;
+};
+
 // `where` starts every error message (e.g. "BAG: /points message 12"). Throws wiln::Error for a layout that
-// does not fit the data, a missing x/y/z, an unknown datatype, or an unusable time field.
+// does not fit the data, a missing x/y/z, an unknown datatype; CloudTimeError for an unusable time field.
 PointCloud convert_cloud(const CloudMessage& msg, const CloudOptions& options, const std::string& where,
                          CloudStats* stats = nullptr);
 

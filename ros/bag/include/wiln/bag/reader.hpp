@@ -107,6 +107,7 @@ struct TopicStats {
   std::int64_t dropped_out_of_order = 0;
   std::int64_t dropped_invalid = 0;   // e.g. a NavSatFix without a fix is kept; NaN IMU values are dropped
   std::int64_t points_dropped = 0;    // PointCloud2: NaN / inf / (0,0,0) points (CloudOptions::keep_invalid)
+  std::string first_invalid;          // why the first dropped_invalid message was dropped (PointCloud2: its times)
 };
 
 // The callbacks for one pass over the bag. A topic is read when its callback is set; every listed topic must
