@@ -17,7 +17,8 @@ registration:                      # §3.2, Fig. 3: the ICP chain
     surface_normals:
       knn: 15                      # n_n (Table 1, "surface normal points filter"); = mapping.surface_normals (checked)
       min_planarity_ratio: 1.0e-4  # below: degenerate neighbourhood (line/point), flagged, never NaN
-    use_existing_normals: true     # keep normals that come with the reference (a map)
+    use_existing_normals: true     # keep normals that come with the reference (`wiln register`; a teach or repeat map
+                                   # always keeps its own, maintained by the mapper)
     sensor_origin: [0.0, 0.0, 0.0] # normals point toward it (reference frame) when points carry no view direction
   matcher:                         # kd-tree matcher
     knn: 7                         # n_m
@@ -48,6 +49,8 @@ registration:                      # §3.2, Fig. 3: the ICP chain
       enabled: true
       max_rotation: 1.0            # rad
       max_translation: 5.0         # m
+  overlap_distance: 0.5            # m: the scan overlap diagnostic counts reading points with a map point this close
+                                   # at the solution (the report's §5.3 measure, Fig. 15)
 
 register:                          # `wiln register` only: a pair without the 100 Hz prior of teach and repeat
   # Coarse stages run before the chain above, which always runs last and unchanged. One stage that keeps
@@ -180,7 +183,8 @@ teach:
   turn_max_translation: 0.3      # m: ... within this translation is an in-place turn (new segment)
   smoothing_half_window: 0       # w: moving average of positions over 2w+1 poses; 0 = poses as taught (the report)
   localization:                  # checks a teach registration must pass before it enters the map
-    min_overlap: 0.35            # share of filtered reading points with an accepted pair (≤ η_d = 0.7 at best)
+    min_overlap: 0.35            # scan overlap (registration.overlap_distance, §5.3) below this: not entered in the map
+    min_reading_points: 200      # fewer reading points after the filters: too few to constrain the pose
     max_jump_translation: 0.5    # m between the prior and ICP in one sweep: larger is a wrong minimum, not motion
     max_jump_rotation: 0.1       # rad
 
@@ -191,6 +195,7 @@ repeat:
   recover_sweeps: 3              # after a failure stopped the robot: accepted sweeps in a row to resume ...
   recover_timeout: 3.0           # s ... within this; otherwise an operator must intervene
   localization:
-    min_overlap: 0.35            # a lower overlap stops the robot (snow accumulation, map change: §5.3)
+    min_overlap: 0.35            # a lower scan overlap (§5.3) stops the robot (snow accumulation, map change)
+    min_reading_points: 200      # fewer reading points after the filters (a blocked lidar) stops it too
     max_jump_translation: 0.5    # m between prior and ICP in one sweep
     max_jump_rotation: 0.1       # rad

@@ -148,6 +148,13 @@ TEST(RunSeries, JsonStringEscaping) {
   EXPECT_EQ(json_string("neige ❄"), "\"neige ❄\"");
   const std::string nasty = "\"}\n{\\\b\f\r\x7f";
   EXPECT_EQ(parse_json(json_string(nasty)).str, nasty);
+  // Bytes that are not UTF-8 (a Latin-1 "é", a truncated sequence, an overlong form, a surrogate) would make the
+  // file invalid JSON: each becomes U+FFFD; well-formed multi-byte characters around them pass through.
+  EXPECT_EQ(json_string("caf\xe9"), "\"caf\\ufffd\"");
+  EXPECT_EQ(json_string("\xe2\x9d"), "\"\\ufffd\\ufffd\"");
+  EXPECT_EQ(json_string("\xc0\xaf"), "\"\\ufffd\\ufffd\"");
+  EXPECT_EQ(json_string("\xed\xa0\x80"), "\"\\ufffd\\ufffd\\ufffd\"");
+  EXPECT_EQ(json_string("\xf0\x9f\x8c\xb2 \xe9 \xe2\x9d\x84"), "\"\xf0\x9f\x8c\xb2 \\ufffd \xe2\x9d\x84\"");
 }
 
 TEST(RunSeries, CsvRoundTripAndErrors) {

@@ -346,6 +346,18 @@ TEST(IoPcd, AbsoluteTimestampsBecomeStampPlusOffsets) {
   const PointCloud d = read(ns, io::Format::Pcd);
   EXPECT_NEAR(d.stamp, 1690309709.2853056, 1e-6);
   EXPECT_NEAR(d.descriptor("time")(0, 1), 0.1f, 1e-6f);
+
+  // A sensor's uptime clock (an hour: 3600.000 … 3600.100 s) is absolute too: in float its resolution would be
+  // 0.24 ms, and deskewing refuses that (before, only values beyond 10^6 s were recognised).
+  std::string up = "VERSION 0.7\nFIELDS x y z timestamp\nSIZE 4 4 4 8\nTYPE F F F F\nWIDTH 3\nHEIGHT 1\nPOINTS 3\nDATA binary\n";
+  for (int i = 0; i < 3; ++i) {
+    for (float v : {1.0f, 2.0f, static_cast<float>(i + 1)}) put(up, v);
+    put(up, 3600.0 + 0.05 * i);
+  }
+  const PointCloud u = read(up, io::Format::Pcd);
+  EXPECT_DOUBLE_EQ(u.stamp, 3600.0);
+  EXPECT_NEAR(u.descriptor("time")(0, 1), 0.05f, 1e-7f);
+  EXPECT_NEAR(u.descriptor("time")(0, 2), 0.10f, 1e-7f);
 }
 
 TEST(IoPcd, OrganizedCloudWithNaNs) {

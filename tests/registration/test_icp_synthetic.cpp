@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <limits>
 
 #include "scenes.hpp"
@@ -204,4 +205,40 @@ TEST(IcpConfig, ReadsTable1DefaultsAndRejectsUnknownKeys) {
   EXPECT_THROW(read_icp_config(config::Section(range, "registration")), ConfigError);
   auto type = config::load_string("error_minimizer: {type: point_to_line}\n");
   EXPECT_THROW(read_icp_config(config::Section(type, "registration")), ConfigError);
+}
+
+// The scan overlap is the report's (§5.3: share of reading points within 0.5 m of the map): a reading whose
+// ground is raised 0.7 m (snow on the ground since the teach) overlaps far less than a clean one, while the share
+// of points with a kept pair — the measure before — stays above η_d whatever the alignment.
+TEST(IcpSynthetic, OverlapDropsWhenTheGroundIsRaisedBySnow) {
+  WILN_SEEDED_RNG();
+  const PointCloud reference = test::courtyard(rng, 40000, 0.005f);
+  IcpConfig c;
+  c.reading_filters.clear();
+  Icp icp(c);
+  icp.set_reference(reference);
+  const PointCloud clean = test::courtyard(rng, 20000, 0.005f);
+  PointCloud snowy = clean;
+  int raised = 0;
+  for (Eigen::Index i = 0; i < snowy.size(); ++i)
+    if (snowy.points()(2, i) < -1.45f) {
+      snowy.points()(2, i) += 0.7f;
+      ++raised;
+    }
+  ASSERT_GT(raised, 5000);
+  const IcpResult a = icp.register_reading(clean, Isometry3::Identity());
+  const IcpResult b = icp.register_reading(snowy, Isometry3::Identity());
+  std::printf("[ measured ] overlap clean %.3f, ground raised 0.7 m %.3f (paired share %.3f / %.3f)\n", a.overlap,
+              b.overlap, a.paired_share, b.paired_share);
+  EXPECT_GT(a.overlap, 0.95);
+  EXPECT_LT(b.overlap, a.overlap - 0.15);
+  EXPECT_GT(b.paired_share, 0.7);  // the old measure did not see it
+  // At a pose 1.5 m off (a registration stuck in a wrong minimum, one iteration), the overlap says so too.
+  IcpConfig one = c;
+  one.transformation_checkers.max_iterations = 1;
+  Icp stuck(one);
+  stuck.set_reference(reference);
+  const IcpResult w = stuck.register_reading(clean, from_xyz_rpy(1.5, -1.0, 0, 0, 0, 0.1));
+  std::printf("[ measured ] overlap 1.5 m off: %.3f (paired share %.3f)\n", w.overlap, w.paired_share);
+  EXPECT_LT(w.overlap, 0.8);
 }

@@ -2,7 +2,9 @@
 // follows the terrain; collisions stop it and are reported.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "wiln/sim/vehicle.hpp"
 #include "wiln/sim/world.hpp"
@@ -28,6 +30,31 @@ TEST(SimVehicle, StraightDrivingMatchesCommand) {
   EXPECT_GT(dist, 1.2 * 9.3);
   EXPECT_LT(dist, 1.2 * 9.8);
   EXPECT_NEAR(std::atan2(s.y, s.x), 0.3, 1e-6);
+}
+
+TEST(SimVehicle, RandomSlipHasTheConfiguredSpreadWhateverThePhysicsStep) {
+  // slip_noise is the 1σ of the slip factor (v = v_kin·(1 + 0.5·slip) on packed ground): at 2 %, the speed of a
+  // robot driving straight at 1 m/s spreads by 1 % — at dt 0.01 s and at 0.001 s alike (before, the filter's
+  // noise was not rescaled: 0.1 % at 0.01 s, less at finer steps).
+  const World w = flat_world(400);
+  for (const double dt : {0.01, 0.002}) {
+    Vehicle veh(VehicleConfig{}, 9);
+    veh.reset(w, -150, 0, 0);
+    drive(veh, w, {1.0, 0.0}, 5.0, dt);
+    double sum = 0, sum2 = 0;
+    int n = 0;
+    for (double t = 0; t < 250.0; t += dt) {
+      veh.step(w, {1.0, 0.0}, dt);
+      const double v = veh.state().v;
+      sum += v;
+      sum2 += v * v;
+      ++n;
+    }
+    const double mean = sum / n, sd = std::sqrt(std::max(0.0, sum2 / n - mean * mean));
+    std::printf("[ measured ] dt %.3f s: speed %.4f ± %.4f m/s\n", dt, mean, sd);
+    EXPECT_NEAR(mean, 1.0, 0.005);
+    EXPECT_NEAR(sd, 0.5 * VehicleConfig{}.slip_noise, 0.25 * 0.5 * VehicleConfig{}.slip_noise) << "dt " << dt;
+  }
 }
 
 TEST(SimVehicle, AccelerationIsLimited) {

@@ -97,10 +97,29 @@ RunSummary RunSeries::summary() const {
   return s;
 }
 
+namespace {
+// Length of the well-formed UTF-8 sequence starting at text[i] (RFC 3629: no overlong forms, no surrogates, at
+// most U+10FFFF), or 0 when the byte there does not start one.
+std::size_t utf8_length(const std::string& text, std::size_t i) {
+  const auto b = [&](std::size_t k) { return static_cast<unsigned char>(text[k]); };
+  const unsigned char c = b(i);
+  std::size_t n = 0;
+  unsigned char lo = 0x80, hi = 0xbf;  // bounds of the second byte
+  if (c >= 0xc2 && c <= 0xdf) n = 2;
+  else if (c >= 0xe0 && c <= 0xef) n = 3, lo = c == 0xe0 ? 0xa0 : 0x80, hi = c == 0xed ? 0x9f : 0xbf;
+  else if (c >= 0xf0 && c <= 0xf4) n = 4, lo = c == 0xf0 ? 0x90 : 0x80, hi = c == 0xf4 ? 0x8f : 0xbf;
+  else return 0;
+  if (i + n > text.size() || b(i + 1) < lo || b(i + 1) > hi) return 0;
+  for (std::size_t k = 2; k < n; ++k)
+    if (b(i + k) < 0x80 || b(i + k) > 0xbf) return 0;
+  return n;
+}
+}  // namespace
+
 std::string json_string(const std::string& text) {
   std::string out = "\"";
-  for (const char ch : text) {
-    const auto c = static_cast<unsigned char>(ch);
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const auto c = static_cast<unsigned char>(text[i]);
     switch (c) {
       case '"': out += "\\\""; break;
       case '\\': out += "\\\\"; break;
@@ -114,8 +133,13 @@ std::string json_string(const std::string& text) {
           char buf[8];
           std::snprintf(buf, sizeof buf, "\\u%04x", c);
           out += buf;
+        } else if (c < 0x80) {
+          out += static_cast<char>(c);
+        } else if (const std::size_t n = utf8_length(text, i); n > 0) {
+          out.append(text, i, n);  // well-formed UTF-8 passes through
+          i += n - 1;
         } else {
-          out += ch;  // UTF-8 bytes pass through
+          out += "\\ufffd";  // a byte that is not UTF-8 (a Latin-1 name): the replacement character, valid JSON
         }
     }
   }

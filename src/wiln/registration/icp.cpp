@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "wiln/core/error.hpp"
@@ -78,6 +79,7 @@ IcpConfig read_icp_config(config::Section reg) {
     b.finish();
     tc.finish();
   }
+  c.overlap_distance = reg.number("overlap_distance", 0.5, 1e-3, 100.0);
   reg.finish();
   return c;
 }
@@ -318,15 +320,21 @@ IcpResult Icp::register_filtered(const PointCloud& reading, const Isometry3& pri
   const MinimizerOutput at = minimize(false);
   res.pairs = at.pairs;
   res.residual = at.weight_sum > 0 ? at.weighted_abs_error / at.weight_sum : 0.0;
-  std::size_t matched_points = 0;
+  std::size_t paired_points = 0, overlapping_points = 0;
+  const float overlap_sq = static_cast<float>(config_.overlap_distance * config_.overlap_distance);
   for (Eigen::Index i = 0; i < matches.reading_size(); ++i) {
-    for (int j = 0; j < matches.count[static_cast<size_t>(i)]; ++j)
-      if (weights[static_cast<size_t>(i) * matches.knn + j] > 0) {
-        ++matched_points;
-        break;
-      }
+    float nearest = std::numeric_limits<float>::infinity();
+    bool paired = false;
+    for (int j = 0; j < matches.count[static_cast<size_t>(i)]; ++j) {
+      const std::size_t k = static_cast<size_t>(i) * matches.knn + j;
+      nearest = std::min(nearest, matches.sq_distance[k]);
+      paired = paired || weights[k] > 0;
+    }
+    paired_points += paired;
+    overlapping_points += nearest <= overlap_sq;
   }
-  res.overlap = static_cast<double>(matched_points) / static_cast<double>(reading.size());
+  res.paired_share = static_cast<double>(paired_points) / static_cast<double>(reading.size());
+  res.overlap = static_cast<double>(overlapping_points) / static_cast<double>(reading.size());
   if (at.normal_matrix.size() > 0) {
     Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(at.normal_matrix);
     res.eigenvalues = es.eigenvalues();

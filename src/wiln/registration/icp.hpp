@@ -31,6 +31,9 @@ struct IcpConfig {
   int reading_normal_knn = 12;
   ErrorMinimizerOptions error_minimizer;
   TransformationCheckerOptions transformation_checkers;
+  // m: a reading point "overlaps" the map when a map point is this close at the solution (the report's scan
+  // overlap, §5.3 and Fig. 15: 0.5 m).
+  double overlap_distance = 0.5;
 };
 
 // Reads the `registration` section (see config/wiln.yaml); absent keys take Table 1's values, unknown keys
@@ -70,7 +73,14 @@ struct IcpResult {
   int iterations = 0;
   // Diagnostics at the returned transform (one matching pass after the last update):
   double residual = 0;  // mean |error| of accepted pairs (point-to-plane distance, or point distance), m
-  double overlap = 0;   // share of filtered reading points with an accepted match
+  // The report's scan overlap (§5.3): share of the filtered reading points with a map point within
+  // IcpConfig::overlap_distance at the solution (by the matcher's nearest neighbour, exact when ε = 0, else within
+  // (1 + ε) of it: a point then counts only when its found neighbour is close enough). A registration stuck off the
+  // map, or a map changed under snow, lowers it; a good match in a dense map is near 1.
+  double overlap = 0;
+  // Share of filtered reading points with at least one pair kept by the outlier filters (always ≥ 1 − (1 − η_d)·…
+  // whatever the pose when points have n_m neighbours within d_max: not a measure of alignment).
+  double paired_share = 0;
   std::size_t pairs = 0;
   Eigen::VectorXd eigenvalues;   // of the normal matrix A, ascending; 6 (rx ry rz tx ty tz) or 4 (yaw tx ty tz)
   Eigen::MatrixXd eigenvectors;  // columns, same order

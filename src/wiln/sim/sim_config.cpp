@@ -189,7 +189,7 @@ SimConfig read_sim_config(config::Section s) {
 
 std::string to_yaml(const SimConfig& c) {
   std::ostringstream o;
-  o << std::setprecision(10) << "sim:\n";
+  o << std::setprecision(17) << "sim:\n";  // every double as written (a world is regenerated from these values)
   write_child(o, "world", c.world);
   write_child(o, "lidar", c.lidar);
   write_child(o, "vehicle", c.vehicle);

@@ -70,7 +70,11 @@ std::optional<std::string> Vehicle::step(const World& w, const Command& cmd, dou
   const Eigen::Vector2d p(s_.x, s_.y);
   const double depth = w.snow.nx() > 1 ? w.snow.sample(p) : 0.0;
   const double snow = std::clamp(depth / 0.2, 0.0, 1.0);
-  slip_state_ += (rng_.normal() * c_.slip_noise - slip_state_) * std::min(1.0, dt / 0.5);
+  // Random slip: a first-order Gauss–Markov process with a 0.5 s correlation time whose stationary 1σ is
+  // slip_noise whatever dt (the driving noise is scaled by √(2a − a²); unscaled, σ was slip_noise·√(a/(2 − a)),
+  // 0.2 % instead of 2 % at dt = 0.01 s, and it changed with the physics step).
+  const double a = std::min(1.0, dt / 0.5);
+  slip_state_ += -a * slip_state_ + c_.slip_noise * std::sqrt(2 * a - a * a) * rng_.normal();
 
   const double v_kin = 0.5 * (s_.track_left + s_.track_right);
   const double w_kin = (s_.track_right - s_.track_left) / c_.track_width;

@@ -24,6 +24,7 @@ double ms_since(std::chrono::steady_clock::time_point t0) {
 LocalizationChecks read_localization_checks(config::Section s) {
   LocalizationChecks c;
   c.min_overlap = s.number("min_overlap", c.min_overlap, 0.0, 1.0);
+  c.min_reading_points = s.integer("min_reading_points", c.min_reading_points, 0, 10000000);
   c.max_jump_translation = s.number("max_jump_translation", c.max_jump_translation, 1e-3, 100.0);
   c.max_jump_rotation = s.number("max_jump_rotation", c.max_jump_rotation, 1e-4, 3.2);
   s.finish();
@@ -86,7 +87,10 @@ SweepLocalization Localizer::localize(PointCloud& sweep, std::shared_ptr<const r
     const Isometry3 jump = out.prior_map_lidar.inverse() * out.icp.transform;
     out.jump_translation = jump.translation().norm();
     out.jump_rotation = rotation_angle(jump.rotation());
-    if (out.icp.overlap < config_.checks.min_overlap) {
+    if (out.icp.reading_points < config_.checks.min_reading_points) {
+      why << "only " << out.icp.reading_points << " reading points after the filters (min_reading_points "
+          << config_.checks.min_reading_points << "): too few to constrain the pose";
+    } else if (out.icp.overlap < config_.checks.min_overlap) {
       why << "overlap " << out.icp.overlap << " below " << config_.checks.min_overlap;
     } else if (out.jump_translation > config_.checks.max_jump_translation ||
                out.jump_rotation > config_.checks.max_jump_rotation) {

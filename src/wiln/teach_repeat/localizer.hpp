@@ -24,9 +24,14 @@
 namespace wiln::teach_repeat {
 
 struct LocalizationChecks {
-  // Share of filtered reading points with an accepted pair (IcpResult::overlap). With η_d = 0.7 a perfect
-  // match reads ≤ 0.7; half of that means half the scan no longer resembles the map.
+  // The scan overlap (IcpResult::overlap, the report's §5.3 measure: reading points within
+  // registration.overlap_distance of the map at the solution). A good registration in a dense map reads near 1;
+  // snow accumulation and map change lower it (the report's R9: far less overlap where initialization failed).
   double min_overlap = 0.35;
+  // Reading points left after the reading filters below which no registration is accepted: a lidar mostly
+  // blocked (mud, a person in front) leaves a handful of points that ICP aligns "perfectly" (overlap 1, small
+  // jump) without constraining the pose. An RS-32 sweep keeps ≈ 38 000.
+  int min_reading_points = 200;
   // Largest plausible prior error accumulated over one sweep interval: wheel odometry slips a few percent on
   // snow, so at 1.5 m/s a 0.1 s sweep cannot move the estimate by a metre. A bigger correction is a wrong
   // ICP minimum (the report's R11: "a large drift in localization"), not a measurement.

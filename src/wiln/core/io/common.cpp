@@ -416,9 +416,10 @@ PointCloud CloudBuilder::finish(const ReadOptions& opt, ReadStats* stats, double
     // 1e15 s is 30 million years: such a "seconds" field can only hold nanoseconds.
     if (scale == 1.0 && std::isfinite(hi) && std::max(std::abs(lo), std::abs(hi)) > 1e15) scale = 1e-9;
     double origin = 0.0;
-    // Absolute times (a Unix stamp, > 1e6 s ≈ 11.6 days) would lose everything below ~100 s in float: the
-    // earliest becomes the cloud's stamp and the descriptor holds offsets from it.
-    if (std::isfinite(lo) && lo * scale > 1e6) {
+    // Absolute times would lose their sub-millisecond part in float (a Unix stamp: everything below ~100 s; a
+    // sensor's uptime clock of an hour: 0.24 ms). No per-point offset within a sweep comes near 100 s, so a field
+    // beyond that holds absolute times: the earliest becomes the cloud's stamp and the descriptor holds offsets.
+    if (std::isfinite(lo) && lo * scale > 100.0) {
       origin = lo;
       cloud_.stamp = lo * scale;
     }
