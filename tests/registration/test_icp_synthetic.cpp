@@ -242,3 +242,31 @@ TEST(IcpSynthetic, OverlapDropsWhenTheGroundIsRaisedBySnow) {
   std::printf("[ measured ] overlap 1.5 m off: %.3f (paired share %.3f)\n", w.overlap, w.paired_share);
   EXPECT_LT(w.overlap, 0.8);
 }
+
+// The localizability eigenvalues are about the sensor: the same reading against the same surfaces gives the same
+// eigenvalues whether or not the reference also holds a far cluster that moves its centroid 150 m away (a map
+// cropped differently). Before, the rotation eigenvalues scaled with the distance to the reference's mean.
+TEST(IcpSynthetic, LocalizabilityDoesNotDependOnTheReferencesCentroid) {
+  WILN_SEEDED_RNG();
+  const PointCloud yard = test::courtyard(rng, 40000, 0.005f);
+  PointCloud with_far = yard;
+  const Eigen::Index n0 = with_far.size();
+  PointCloud far_cluster = test::courtyard(rng, 40000, 0.005f).transformed(from_xyz_rpy(300, 0, 0, 0, 0, 0));
+  with_far.resize(n0 + far_cluster.size());
+  with_far.points().rightCols(far_cluster.size()) = far_cluster.points();
+  IcpConfig c;
+  c.reading_filters.clear();
+  const PointCloud reading = test::courtyard(rng, 20000, 0.005f);
+  Eigen::VectorXd ev[2];
+  for (int k = 0; k < 2; ++k) {
+    Icp icp(c);
+    icp.set_reference(k == 0 ? yard : with_far);
+    const IcpResult r = icp.register_reading(reading, Isometry3::Identity());
+    ASSERT_TRUE(r.usable()) << r.message;
+    ASSERT_EQ(r.eigenvalues.size(), 6);
+    ev[k] = r.eigenvalues;
+  }
+  std::printf("[ measured ] smallest eigenvalue %.6g / %.6g, largest %.6g / %.6g\n", ev[0](0), ev[1](0), ev[0](5),
+              ev[1](5));
+  for (int i = 0; i < 6; ++i) EXPECT_NEAR(ev[1](i), ev[0](i), 1e-3 * ev[0](5)) << i;
+}

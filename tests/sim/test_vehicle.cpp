@@ -99,6 +99,18 @@ TEST(SimVehicle, FollowsTerrainPitchAndHeight) {
   const auto& s = veh.state();
   EXPECT_NEAR(s.z, 0.1 * s.x, 0.02);
   EXPECT_NEAR(s.pitch, -std::atan(0.1), 0.005);  // nose up on a 10 % climb (REP 103: negative pitch)
+  // The tracks' speed is along the surface: the 3-D distance covered is what the tracks turned, not √(1 + m²) of
+  // it (the wheel encoders and the truth agree on a slope).
+  Vehicle level(VehicleConfig{}, 5), climbing(VehicleConfig{}, 5);
+  const World flat = flat_world(100);
+  level.reset(flat, 10, 0, 0);
+  climbing.reset(w, 10, 0, 0);
+  const double z0 = climbing.state().z;
+  drive(level, flat, {1.0, 0.0}, 3.0);
+  drive(climbing, w, {1.0, 0.0}, 3.0);
+  const double flat_3d = level.state().x - 10;
+  const double slope_3d = std::hypot(climbing.state().x - 10, climbing.state().z - z0);
+  EXPECT_NEAR(slope_3d, flat_3d, 0.001 * flat_3d);  // (it was 0.5 % long on this 10 % grade)
   EXPECT_NEAR(s.roll, 0.0, 1e-6);
 }
 

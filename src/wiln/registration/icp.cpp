@@ -336,7 +336,20 @@ IcpResult Icp::register_filtered(const PointCloud& reading, const Isometry3& pri
   res.paired_share = static_cast<double>(paired_points) / static_cast<double>(reading.size());
   res.overlap = static_cast<double>(overlapping_points) / static_cast<double>(reading.size());
   if (at.normal_matrix.size() > 0) {
-    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(at.normal_matrix);
+    // Localizability about the sensor, not about the reference's centroid (where the minimizer works): moving a
+    // twist's origin by c changes its linear part by ω × c, A' = N⁻ᵀ A N⁻¹ with N⁻¹ = [[I, 0], [[c]×, I]] (6-DOF;
+    // 4-DOF: yaw only, ẑ × c). Without this the rotation eigenvalues scaled with the distance to the map's mean
+    // (tens of metres behind a teaching robot) and depended on how the map was cropped.
+    const Eigen::Vector3d c = Tc.translation();
+    const Eigen::Index dim = at.normal_matrix.rows();
+    Eigen::MatrixXd n_inv = Eigen::MatrixXd::Identity(dim, dim);
+    if (dim == 6) {
+      n_inv.block<3, 3>(3, 0) << 0, -c.z(), c.y(), c.z(), 0, -c.x(), -c.y(), c.x(), 0;  // [c]×
+    } else if (dim == 4) {
+      n_inv.block<3, 1>(1, 0) = -Eigen::Vector3d::UnitZ().cross(c);
+    }
+    const Eigen::MatrixXd about_sensor = n_inv.transpose() * at.normal_matrix * n_inv;
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(about_sensor);
     res.eigenvalues = es.eigenvalues();
     res.eigenvectors = es.eigenvectors();
   }

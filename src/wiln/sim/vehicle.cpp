@@ -89,8 +89,12 @@ std::optional<std::string> Vehicle::step(const World& w, const Command& cmd, dou
 
   const VehicleState before = s_;
   const double yaw_mid = s_.yaw + 0.5 * s_.omega * dt;
-  s_.x += (std::cos(yaw_mid) * s_.v - std::sin(yaw_mid) * s_.v_lateral) * dt;
-  s_.y += (std::sin(yaw_mid) * s_.v + std::cos(yaw_mid) * s_.v_lateral) * dt;
+  // v is the speed along the surface (what the tracks turn, what the wheel encoders read): on a slope its
+  // horizontal part is v·cos(pitch) (and the lateral one v_lat·cos(roll)); z then follows the terrain. Applied
+  // as horizontal speed, the body would cover v·√(1 + m²) in 3-D on a grade m — an unmodelled negative slip.
+  const double along = s_.v * std::cos(s_.pitch), across = s_.v_lateral * std::cos(s_.roll);
+  s_.x += (std::cos(yaw_mid) * along - std::sin(yaw_mid) * across) * dt;
+  s_.y += (std::sin(yaw_mid) * along + std::cos(yaw_mid) * across) * dt;
   s_.yaw = std::remainder(s_.yaw + s_.omega * dt, 2 * M_PI);
   if (auto hit = w.collision(footprint())) {
     s_ = before;  // stopped against the obstacle
