@@ -301,16 +301,23 @@ TEST(CliMapBuild, TheConfigurationsStoreSectionIsUsed) {
   EXPECT_GT(bytes[0], bytes[1] * 11 / 10);
 }
 
+namespace {
+// Gives every scan of the drive per-point times spread evenly over 0 … span s after its stamp.
+void add_point_times(const Drive& d, float span) {
+  for (const auto& e : std::filesystem::directory_iterator(d.scans)) {
+    PointCloud c = io::read_cloud(e.path());
+    auto& time = c.add_descriptor(descriptor::kTime, 1);
+    for (Eigen::Index i = 0; i < c.size(); ++i) time(0, i) = span * static_cast<float>(i) / static_cast<float>(c.size() - 1);
+    io::write_cloud(e.path(), c);
+  }
+}
+}  // namespace
+
 TEST(CliMapBuild, DeskewedScansStoreThePoseOfTheirReferenceTime) {
   // Scans with per-point times 0 … 50 ms deskewed to their end (prior.deskew.reference: end): the "scans"
   // trajectory holds each scan's end time with the pose at that time (before, the name's time with that pose).
   const Drive d(3, 0.0);
-  for (const auto& e : std::filesystem::directory_iterator(d.scans)) {
-    PointCloud c = io::read_cloud(e.path());
-    auto& time = c.add_descriptor(descriptor::kTime, 1);
-    for (Eigen::Index i = 0; i < c.size(); ++i) time(0, i) = 0.05f * static_cast<float>(i) / static_cast<float>(c.size() - 1);
-    io::write_cloud(e.path(), c);
-  }
+  add_point_times(d, 0.05f);
   const auto cfg = d.dir / "end.yaml";
   io::write_text_atomic(cfg, "prior:\n  deskew:\n    reference: end\n");
   const Out o = wiln_run(d.args("--deskew --config " + cfg.string()));
@@ -360,12 +367,7 @@ TEST(CliMapBuild, ADeskewThatRunsOutOfPosesFailsBeforeBuilding) {
   // Per-point times 0 … 50 ms after each stamp, poses ending at the last scan's stamp: the last sweep cannot be
   // deskewed. That is found before the first scan is inserted, not after every other scan is in.
   const Drive d(3, 0.0);
-  for (const auto& e : std::filesystem::directory_iterator(d.scans)) {
-    PointCloud c = io::read_cloud(e.path());
-    auto& time = c.add_descriptor(descriptor::kTime, 1);
-    for (Eigen::Index i = 0; i < c.size(); ++i) time(0, i) = 0.05f * static_cast<float>(i) / static_cast<float>(c.size() - 1);
-    io::write_cloud(e.path(), c);
-  }
+  add_point_times(d, 0.05f);
   std::string tum;
   for (int k = 0; k <= 5; ++k) tum += tum_line(static_cast<double>(kSec) + 0.05 * k, truth_at(0.05 * k));
   io::write_text_atomic(d.poses, tum);

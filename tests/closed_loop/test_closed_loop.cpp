@@ -128,6 +128,25 @@ sim::DriveSummary record_drive(test::TaughtRoad& f, double duration, std::uint64
   return sim::run_drive(f.world, f.sim, d, f.dir / name);
 }
 
+// A localization replay of the recorded drive `rec` against map `map` of `db`, with the recording's robot geometry.
+closed_loop::RunOutcome localize_replay(test::TaughtRoad& f, const fs::path& rec, const fs::path& db,
+                                        const std::string& map, const fs::path& out,
+                                        closed_loop::ReplayCounts* counts = nullptr) {
+  const auto manifest = closed_loop::read_recording_manifest(rec);
+  closed_loop::ReplayOptions o;
+  o.db = db;
+  o.map_name = map;
+  o.out = out;
+  closed_loop::Replay replay(closed_loop::ReplayMode::Localize,
+                             closed_loop::with_robot_geometry(f.pipeline, manifest.base_lidar, manifest.base_imu,
+                                                              manifest.track_width),
+                             o);
+  closed_loop::replay_recording(rec, replay);
+  auto outcome = replay.finish();
+  if (counts) *counts = replay.counts();
+  return outcome;
+}
+
 }  // namespace
 
 TEST(ClosedLoop, LocalizationReplayOfARecordedDriveMatchesTheTruth) {
@@ -136,19 +155,9 @@ TEST(ClosedLoop, LocalizationReplayOfARecordedDriveMatchesTheTruth) {
   const auto drive = record_drive(f, 16, 5, "recorded_drive");  // ≈ 15 m of road
   ASSERT_GT(drive.sweeps, 150);
 
-  const auto manifest = closed_loop::read_recording_manifest(rec);
-  EXPECT_EQ(manifest.world_seed, f.world.seed);
-  closed_loop::ReplayOptions o;
-  o.db = f.db;
-  o.map_name = "C-short";
-  o.out = f.dir / "localize_replay";
-  closed_loop::Replay replay(closed_loop::ReplayMode::Localize,
-                             closed_loop::with_robot_geometry(f.pipeline, manifest.base_lidar, manifest.base_imu,
-                                                              manifest.track_width),
-                             o);
-  closed_loop::replay_recording(rec, replay);
-  const auto out = replay.finish();
-  const auto& c = replay.counts();
+  EXPECT_EQ(closed_loop::read_recording_manifest(rec).world_seed, f.world.seed);
+  closed_loop::ReplayCounts c;
+  const auto out = localize_replay(f, rec, f.db, "C-short", f.dir / "localize_replay", &c);
   const auto& s = out.summary;
   // Every sweep after the IMU's settle second is used (the last one through the prior's short extrapolation:
   // the recording stops before the IMU sample that would cover its end); the goal may end the replay early.
@@ -331,17 +340,7 @@ TEST(ClosedLoop, AnExcursionOffThePathInALocalizeReplayIsOneIntervention) {
   const fs::path rec = f.dir / "excursion_drive";
   const auto drive = record_drive(f, 14, 7, "excursion_drive");  // ≈ 13 m of road
   ASSERT_GT(drive.sweeps, 130);
-  const auto manifest = closed_loop::read_recording_manifest(rec);
-  closed_loop::ReplayOptions o;
-  o.db = db;
-  o.map_name = f.map_name;
-  o.out = f.dir / "excursion_localize";
-  closed_loop::Replay replay(closed_loop::ReplayMode::Localize,
-                             closed_loop::with_robot_geometry(f.pipeline, manifest.base_lidar, manifest.base_imu,
-                                                              manifest.track_width),
-                             o);
-  closed_loop::replay_recording(rec, replay);
-  const auto out = replay.finish();
+  const auto out = localize_replay(f, rec, db, f.map_name, f.dir / "excursion_localize");
   const auto& s = out.summary;
   ASSERT_EQ(s.interventions.size(), 1u);
   EXPECT_EQ(s.interventions.front().cause.rfind("safety_stop", 0), 0u) << s.interventions.front().cause;
