@@ -78,7 +78,8 @@ prior:
     init_samples: 20         # IMU samples whose mean specific force gives the initial roll/pitch (yaw 0)
     estimate_gyro_bias: true # when that window is stationary, its mean gyro rate is taken as the bias
     stationary_gyro: 0.02    # rad/s; stationary if the RMS spread of ω about its mean over the window is below this,
-    max_gyro_bias: 0.1       # rad/s; ... its mean rate (taken as the bias) below this (more is a turn) ...
+    max_gyro_bias: 0.05      # rad/s; ... its mean rate (taken as the bias) below this (more is a turn), and the
+                             # wheels (when there are any) saw no motion ...
     stationary_accel: 0.2    # m/s²; ... and the standard deviation of ‖a‖ is below this
     compensate_centripetal: true  # subtract ω × (v_wheels + ω × r_imu) from the accelerometer first: turning
                              # at 1 rad/s and 1 m/s otherwise reads as a 5.8° roll
@@ -132,7 +133,7 @@ mapping:                           # §3.3–3.4: the map 𝒢𝒬 (docs/mapping
                                    # false: ALGORITHMS.md §4 as written (erodes ground between lidar rings)
   update_condition:                # when a registered scan enters the map (norlab_icp_mapper's updateCondition)
     type: every_scan               # every_scan (teach default) | distance (m) | delay (s) | overlap (ratio)
-    # value: 1.0                   # threshold for distance / delay / overlap (update when overlap < value)
+    # value: 1.0                   # threshold for distance / delay / overlap (update when the scan overlap, §5.3, < value)
   reference:                       # the ICP reference snapshot (docs/mapping.md)
     radius: 100.0                  # m around the sensor (0 = whole local map); ≥ sensor_range + d_max + drift
     rebuild_distance: 10.0         # m the sensor may move before a cropped snapshot is rebuilt

@@ -216,6 +216,11 @@ TEST(Controller, GoalPassedWhenTheEndIsMissedLaterally) {
   const Trace tr = run(ctl, car, kDt, 20);
   EXPECT_EQ(tr.final_status, ControlStatus::GoalPassed);
   EXPECT_GT(tr.poses.back().x, 10.0 - 1e-9);
+  // Beyond the end but 2.5 m to the side (a replayed drive that ends elsewhere): not "the path is done" — the
+  // safety stop, as anywhere farther than τ_w from the path.
+  OrthogonalExponentialController far(path);
+  const ControlOutput o = far.update(Pose2D{10.3, 2.5, 0.0});
+  EXPECT_EQ(o.status, ControlStatus::SafetyStop);
 }
 
 TEST(Controller, SafetyStopWhenDisplacedBeyondTauW) {

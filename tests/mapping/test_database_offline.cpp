@@ -145,6 +145,15 @@ TEST(DatabaseStorage, AMapReplacedWhileInUseIsAnErrorNotAnotherMapsCells) {
     d.create_map("yard", store::MapMetadata{}, true);  // the same name again: a new id, never the old one
   }
   EXPECT_NE(message([&] { (void)fresh.read({0, 0, 0}); }).find("was replaced"), std::string::npos);
+  // A writer (a teach's storage) whose map is replaced under it does not write into the replacement.
+  DatabaseCellStorage writer(db, "yard", true);
+  {
+    store::MapDatabase d(db, store::MapDatabase::Access::ReadWrite);
+    d.create_map("yard", store::MapMetadata{}, true);
+  }
+  EXPECT_NE(message([&] { writer.write({{CellKey{1, 0, 0}, &cell}}); }).find("was replaced"), std::string::npos);
+  store::MapDatabase d(db, store::MapDatabase::Access::ReadOnly);
+  EXPECT_EQ(d.info("yard").cells, 0);
 }
 
 TEST(Offline, BuildsTheSameMapAsTheOnlineMapper) {

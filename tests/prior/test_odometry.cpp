@@ -116,6 +116,39 @@ TEST(Odometry, AMessageStampedInTheFutureIsDroppedAndARealGapIsKept) {
   EXPECT_NEAR(gap.trajectory().end_time(), 10.0, 1e-9);
   EXPECT_FALSE(gap.trajectory().covers(5.0));
   EXPECT_EQ(counted.count("imu_time_glitch"), 1);  // (no new one)
+  // Two real gaps in a row (2 s each): the second does not make the first a "glitch"; both are kept.
+  PriorIntegrator two(IntegratorOptions{}, &counted);
+  for (const auto& s : imu)
+    if (s.t < 4.0 || std::abs(s.t - 6.0) < 1e-9 || s.t >= 8.0) two.add_imu(s);
+  EXPECT_NEAR(two.trajectory().end_time(), 10.0, 1e-9);
+  EXPECT_TRUE(two.trajectory().covers(9.0));
+  EXPECT_EQ(counted.count("imu_time_glitch"), 1);
+  // A glitch as the very first sample (nothing to judge it against): the initialisation window restarts from
+  // the samples that follow instead of rejecting them all.
+  Warnings first([](const std::string&) {});
+  PriorIntegrator early(IntegratorOptions{}, &first);
+  ImuSample g = imu.front();
+  g.t += 100.0;
+  early.add_imu(g);
+  for (const auto& s : imu) early.add_imu(s);
+  EXPECT_TRUE(early.filter().initialized());
+  EXPECT_NEAR(early.trajectory().end_time(), 10.0, 1e-9);
+  EXPECT_EQ(first.count("imu_time_glitch"), 1);
+}
+
+TEST(Odometry, ASlowTurnAtStartIsNotTakenForAGyroBiasWhenTheWheelsSeeIt) {
+  // Turning on the spot at 0.03 rad/s while the attitude initialises: the gyro alone cannot tell that from a bias
+  // (it is below max_gyro_bias), the wheels can (their yaw rate) — then nothing is taken as bias.
+  sim::Motion turning;
+  turning.w = {0, 0, 0.03};
+  WheelData w;
+  for (int k = 0; k <= 20; ++k) w.wheels.push_back(turning.wheels(k * 0.1, 1.0));
+  const PriorIntegrator with_wheels = run_prior(turning.imu_stream(2.0), w, IntegratorOptions{});
+  EXPECT_FALSE(with_wheels.stationary_start());
+  EXPECT_EQ(with_wheels.filter().gyro_bias().norm(), 0.0);
+  const PriorIntegrator imu_only = run_prior(turning.imu_stream(2.0), WheelData{}, IntegratorOptions{});
+  EXPECT_TRUE(imu_only.stationary_start());  // the documented limit without wheels: taken as a bias
+  EXPECT_NEAR(imu_only.filter().gyro_bias().z(), 0.03, 1e-6);
 }
 
 TEST(Odometry, PureRotationStaysInPlace) {

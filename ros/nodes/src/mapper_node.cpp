@@ -213,7 +213,8 @@ class Mapper {
     pending_.clear();
   }
 
-  // No exception may leave a callback: roscpp would end the node (and a teach's unsaved cells with it).
+  // No exception may leave a callback: roscpp would end the node (and a teach's unsaved cells with it). (An
+  // exception from processing a sweep is caught in try_process; this catches the rest, before the pop.)
   void guarded_try_process() {
     try {
       try_process();
@@ -239,7 +240,12 @@ class Mapper {
       if (prior_newest() < sweep_end(c)) return;
       PointCloud sweep = std::move(c);
       pending_.pop_front();
-      process(std::move(sweep));
+      const double stamp = sweep.stamp;
+      try {
+        process(std::move(sweep));
+      } catch (const std::exception& e) {  // this sweep's, reported under its stamp (process() acknowledges none)
+        report_error(stamp, std::string("sweep: ") + e.what());
+      }
     }
   }
 

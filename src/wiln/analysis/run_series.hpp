@@ -21,7 +21,7 @@ struct SweepRecord {
   double localization_error = kUnknown;    // m, |estimated − true| position
   int icp_iterations = -1;                 // −1 unknown
   double icp_residual = kUnknown;          // mean point-to-plane residual, m
-  double icp_overlap = kUnknown;           // share of reading points matched, [0, 1]
+  double icp_overlap = kUnknown;           // scan overlap (§5.3): share of reading points within 0.5 m of the map
   double processing_ms = kUnknown;         // wall time of the sweep's processing
   // Closed-loop runs in the simulator also know:
   double cross_track_true = kUnknown;      // m, the true pose against the taught true path (what hits trees)

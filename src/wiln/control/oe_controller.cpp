@@ -132,7 +132,9 @@ ControlOutput OrthogonalExponentialController::update(const Pose2D& robot) {
     const bool last_segment = p.segment + 1 == segs.size();
     if (last_segment) {
       if (near_end && to_end <= c_.tau_g) return stop(ControlStatus::GoalReached, diagnostics(p));
-      if (passed) return stop(ControlStatus::GoalPassed, diagnostics(p));
+      // Passed the end within τ_w of the path: the path is done (a miss, reported). Farther: a safety stop, as
+      // anywhere else on the path.
+      if (passed && p.nearest_pose_distance <= c_.tau_w) return stop(ControlStatus::GoalPassed, diagnostics(p));
       break;
     }
     if (!(near_end && (to_end <= c_.tau_g || passed))) break;

@@ -19,7 +19,8 @@
 // single-segment path it is the report's distance to the goal). The goal is reached within τ_g of the last
 // pose. Stops (zero command, latched until reset()):
 //   GoalReached — within τ_g of the end;
-//   GoalPassed  — crossed the end's normal line farther than τ_g from it (the report would drive on until τ_w);
+//   GoalPassed  — crossed the end's normal line farther than τ_g from it but within τ_w of the path (the report
+//                 would drive on until τ_w); farther than τ_w it is a SafetyStop like anywhere else;
 //   SafetyStop  — the closest reference pose is farther than τ_w (§3.5).
 // TurningInPlace (v = 0) is wiln's addition for in-place turns, which OE cannot follow at v ≥ v_min (§5.4): at
 // the start of a segment (and at initialization), while |φ_c + θ_e| > turn_in_place_enter.

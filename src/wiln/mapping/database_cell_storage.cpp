@@ -35,7 +35,7 @@ std::optional<PointCloud> DatabaseCellStorage::read(const CellKey& key) {
 
 void DatabaseCellStorage::write(const std::vector<std::pair<CellKey, const PointCloud*>>& cells) {
   if (!writable_) throw Error(describe() + ": opened read-only, cannot write cells");
-  db_->write_cells(map_, cells);
+  db_->write_cells(map_, cells, id_);  // never into a map that replaced ours meanwhile
 }
 
 std::string DatabaseCellStorage::describe() const { return "map '" + map_ + "' in " + file_.string(); }

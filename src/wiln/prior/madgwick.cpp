@@ -43,7 +43,7 @@ Eigen::Quaterniond MadgwickFilter::attitude_from_gravity(const Eigen::Vector3d& 
                             Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX()));
 }
 
-bool MadgwickFilter::initialize(std::span<const ImuSample> window) {
+bool MadgwickFilter::initialize(std::span<const ImuSample> window, bool moving) {
   // Pass 1: is the window stationary (RMS of ‖ω‖ small, ‖a‖ steady)?
   Eigen::Vector3d w_sum = Eigen::Vector3d::Zero();
   double n_sum = 0, n2_sum = 0, w2_sum = 0;
@@ -67,7 +67,7 @@ bool MadgwickFilter::initialize(std::span<const ImuSample> window) {
   // never be found still and never get its bias estimated. A mean rate beyond max_gyro_bias is a turn, not a bias.
   const Eigen::Vector3d w_mean = w_sum / n;
   const double w_spread = std::sqrt(std::max(0.0, w2_sum / n - w_mean.squaredNorm()));
-  const bool stationary = n >= 2 && w_spread < opt_.stationary_gyro && w_mean.norm() < opt_.max_gyro_bias &&
+  const bool stationary = !moving && n >= 2 && w_spread < opt_.stationary_gyro && w_mean.norm() < opt_.max_gyro_bias &&
                           std_n < opt_.stationary_accel;
 
   // Pass 2: mean specific force in the frame of the first sample. Still: a plain mean (rotating it by the

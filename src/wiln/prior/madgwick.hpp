@@ -35,7 +35,7 @@ struct MadgwickOptions {
   int init_samples = 20;           // accelerometer samples averaged for the initial roll/pitch
   bool estimate_gyro_bias = true;  // take the gyro mean of a stationary initial window as its bias
   double stationary_gyro = 0.02;   // rad/s: the initial window is stationary if the RMS spread of ω about its mean is below this
-  double max_gyro_bias = 0.1;      // rad/s: ... its mean rate (the bias estimate) below this (more is a turn) ...
+  double max_gyro_bias = 0.05;     // rad/s: ... its mean rate (the bias estimate) below this (more is a turn) ...
   double stationary_accel = 0.2;   // m/s²: ... and the std of ‖a‖ is below this
 };
 
@@ -57,7 +57,9 @@ class MadgwickFilter {
   // Attitude from the mean specific force of `window` (roll and pitch; yaw 0) at window.front().t, the gyro
   // bias from its mean when the window is stationary (and estimate_gyro_bias). Returns whether it was
   // stationary. Throws wiln::Error when the window is empty or holds no finite sample.
-  bool initialize(std::span<const ImuSample> window);
+  // `moving`: another sensor (wheel odometry) saw the robot move during the window: then it is not stationary
+  // whatever the gyro says (a slow steady turn looks like a bias to the gyro alone).
+  bool initialize(std::span<const ImuSample> window, bool moving = false);
   // Explicit attitude (e.g. a test's wrong start, or a pose handed over from ICP).
   void initialize(const Eigen::Quaterniond& q_world_imu, double t, const Eigen::Vector3d& gyro = Eigen::Vector3d::Zero());
 

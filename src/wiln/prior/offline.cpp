@@ -16,6 +16,9 @@ PriorIntegrator run_prior(const std::vector<ImuSample>& imu, const WheelData& wh
     while (b < wheels.body.size() && wheels.body[b].t <= s.t) integ.add_body_velocity(wheels.body[b++]);
     integ.add_imu(s);
   }
+  while (w < wheels.wheels.size()) integ.add_wheels(wheels.wheels[w++]);
+  while (b < wheels.body.size()) integ.add_body_velocity(wheels.body[b++]);
+  integ.finish();
   return integ;
 }
 

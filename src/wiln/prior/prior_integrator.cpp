@@ -55,6 +55,8 @@ void PriorIntegrator::add_checked_velocity(const BodyVelocity& v) {
 }
 
 void PriorIntegrator::add_velocity(const BodyVelocity& v) {
+  // While the attitude initialises: did the wheels say the robot moves (then its gyro mean is no bias)?
+  if (!filter_.initialized() && (v.linear.norm() > 0.02 || std::abs(v.yaw_rate) > 0.01)) wheels_moved_ = true;
   if (velocity_ && !(v.t > velocity_->t)) {
     char buf[160];
     std::snprintf(buf, sizeof buf, "wheel sample at t=%.6f s rejected: not after the previous one (%.6f s)", v.t,
@@ -142,18 +144,34 @@ int PriorIntegrator::add_imu(const ImuSample& s) {
   return added;
 }
 
+void PriorIntegrator::finish() {
+  wheel_gate_.flush([&](const BodyVelocity& v) { add_velocity(v); });
+  int added = 0;
+  imu_gate_.flush([&](const ImuSample& x) { add_imu_now(x, added); });
+}
+
 void PriorIntegrator::add_imu_now(const ImuSample& s, int& added) {
   if (!filter_.initialized()) {
     // (Non-finite samples never get here: they would poison the gravity mean.)
     if (!init_window_.empty() && !(s.t > init_window_.back().t)) {
-      warnings_->warn("imu_out_of_order", "IMU sample rejected during initialisation: not after the previous one");
-      return;
+      if (init_window_.back().t - s.t > opt_.max_time_jump) {
+        // Far before the window: the window began with a mis-stamped sample (the gate cannot judge the first
+        // one). Start the window again from here rather than reject every sample that follows.
+        warnings_->warn("imu_time_glitch", "IMU initialisation window restarted: its samples were stamped " +
+                                               std::to_string(init_window_.back().t - s.t) + " s after this one");
+        init_window_.clear();
+        init_compensated_.clear();
+        wheels_moved_ = false;
+      } else {
+        warnings_->warn("imu_out_of_order", "IMU sample rejected during initialisation: not after the previous one");
+        return;
+      }
     }
     init_window_.push_back(s);
     init_compensated_.push_back(compensated(s));  // with the wheel velocity known at this sample's time
     if (static_cast<int>(init_window_.size()) < std::max(1, opt_.madgwick.init_samples)) return;
     try {
-      stationary_start_ = filter_.initialize(init_compensated_);
+      stationary_start_ = filter_.initialize(init_compensated_, wheels_moved_);
     } catch (const Error& e) {
       // A driver warming up (zero or garbage accelerations for its first messages) must not end the run: the
       // window is dropped and the next init_samples samples are tried. A sensor that never reads gravity keeps
@@ -161,6 +179,7 @@ void PriorIntegrator::add_imu_now(const ImuSample& s, int& added) {
       warnings_->warn("imu_init_rejected", std::string(e.what()) + " (window dropped; trying the next samples)");
       init_window_.clear();
       init_compensated_.clear();
+      wheels_moved_ = false;
       return;
     }
     // The world frame's yaw is arbitrary without a magnetometer: anchor it to the robot's heading at the

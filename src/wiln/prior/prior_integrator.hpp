@@ -54,6 +54,8 @@ class PriorIntegrator {
   // One IMU sample. The first init_samples samples are buffered to initialise the attitude, then their
   // poses are emitted; afterwards each accepted sample appends one pose. Returns how many poses were added.
   int add_imu(const ImuSample& s);
+  // The end of the streams (offline): a sample the jump gates still hold (a last one after a long gap) is used.
+  void finish();
 
   const TrajectoryBuffer& trajectory() const { return traj_; }
   TrajectoryBuffer& trajectory() { return traj_; }
@@ -89,6 +91,7 @@ class PriorIntegrator {
   bool stationary_start_ = false;
   std::int64_t stale_steps_ = 0;
   std::optional<double> first_query_;  // time of the first pose integrated (before any wheel sample)
+  bool wheels_moved_ = false;  // a wheel sample during the initial IMU window said the robot moved
   TimeJumpGate<ImuSample> imu_gate_;
   TimeJumpGate<BodyVelocity> wheel_gate_;
 };

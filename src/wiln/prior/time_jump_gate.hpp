@@ -3,8 +3,8 @@
 // it, one sample stamped far in the future is accepted as the stream's newest, and every correct sample after it
 // is "out of order": the IMU prior stops for good, or the wheel speed of the bad sample is held for as long as
 // its stamp is ahead. A sample more than `max_jump` after the previous accepted one is therefore held back, and
-// the next sample decides: one that continues from it (later, within max_jump) confirms a real gap, and both
-// pass; one from before it shows it was a glitch, which is dropped (the caller warns).
+// the next sample decides: one stamped after it confirms a real gap (the held one passes, and the new one is
+// judged against it); one stamped before it shows it was a glitch, which is dropped (the caller warns).
 #include <optional>
 
 namespace wiln::prior {
@@ -24,27 +24,32 @@ class TimeJumpGate {
   Verdict push(const Sample& s, std::optional<double> last, Pass&& pass) {
     Verdict v = Verdict::Pass;
     if (held_) {
-      if (s.t > held_->t && s.t - held_->t <= max_jump_) {
+      if (s.t > held_->t) {  // the stream goes on after it: the jump was real (however far this one jumps again)
         const Sample h = *held_;
         held_.reset();
         pass(h);
-        pass(s);
-        return Verdict::ConfirmedGap;
-      }
-      glitch_ = held_->t;
-      held_.reset();
-      v = Verdict::DroppedGlitch;
-      if (s.t > *glitch_) {  // beyond the held one as well: the next sample decides about this one
-        held_ = s;
-        return v;
+        last = h.t;
+        v = Verdict::ConfirmedGap;
+      } else {  // the stream goes on from before it: its stamp was wrong
+        glitch_ = held_->t;
+        held_.reset();
+        v = Verdict::DroppedGlitch;
       }
     }
     if (last && s.t - *last > max_jump_) {
       held_ = s;
-      return v == Verdict::DroppedGlitch ? v : Verdict::Held;
+      return v == Verdict::Pass ? Verdict::Held : v;
     }
     pass(s);
     return v;
+  }
+
+  // The end of the stream: a sample still held cannot be judged any more; it is passed on (a real last sample is
+  // kept, a glitch at the very end costs nothing).
+  template <class Pass>
+  void flush(Pass&& pass) {
+    if (held_) pass(*held_);
+    held_.reset();
   }
 
   std::optional<double> held_time() const { return held_ ? std::optional<double>(held_->t) : std::nullopt; }

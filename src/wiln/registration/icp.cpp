@@ -11,6 +11,24 @@
 
 namespace wiln::registration {
 
+namespace {
+// The normal matrix A (built about the reference's centroid, where the minimizer works) about the sensor at c
+// (its position in that frame): moving a twist's origin by c changes its linear part by ω × c, so
+// A' = N⁻ᵀ A N⁻¹ with N⁻¹ = [[I, 0], [[c]×, I]] (6-DOF, rx ry rz tx ty tz; 4-DOF yaw tx ty tz: −ẑ × c). Without
+// this the rotation eigenvalues scaled with the distance to the map's mean (tens of metres behind a teaching
+// robot) and depended on how the map was cropped.
+Eigen::MatrixXd about_sensor(const Eigen::MatrixXd& A, const Eigen::Vector3d& c) {
+  const Eigen::Index dim = A.rows();
+  Eigen::MatrixXd n_inv = Eigen::MatrixXd::Identity(dim, dim);
+  if (dim == 6) {
+    n_inv.block<3, 3>(3, 0) << 0, -c.z(), c.y(), c.z(), 0, -c.x(), -c.y(), c.x(), 0;  // [c]×
+  } else if (dim == 4) {
+    n_inv.block<3, 1>(1, 0) = -Eigen::Vector3d::UnitZ().cross(c);
+  }
+  return n_inv.transpose() * A * n_inv;
+}
+}  // namespace
+
 IcpConfig read_icp_config(config::Section reg) {
   IcpConfig c;
   c.reading_filters = make_reading_filters(reg, "reading_filters", table1_reading_filters());
@@ -266,7 +284,8 @@ IcpResult Icp::register_filtered(const PointCloud& reading, const Isometry3& pri
         tr.kept_median_range = ranges[ranges.size() / 2];
       }
       tr.trim_distance = std::sqrt(trim);
-      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(mo.normal_matrix, Eigen::EigenvaluesOnly);
+      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(about_sensor(mo.normal_matrix, Tc.translation()),
+                                                        Eigen::EigenvaluesOnly);
       tr.eigenvalues = es.eigenvalues();
       res.trace.push_back(tr);
     }
@@ -336,20 +355,7 @@ IcpResult Icp::register_filtered(const PointCloud& reading, const Isometry3& pri
   res.paired_share = static_cast<double>(paired_points) / static_cast<double>(reading.size());
   res.overlap = static_cast<double>(overlapping_points) / static_cast<double>(reading.size());
   if (at.normal_matrix.size() > 0) {
-    // Localizability about the sensor, not about the reference's centroid (where the minimizer works): moving a
-    // twist's origin by c changes its linear part by ω × c, A' = N⁻ᵀ A N⁻¹ with N⁻¹ = [[I, 0], [[c]×, I]] (6-DOF;
-    // 4-DOF: yaw only, ẑ × c). Without this the rotation eigenvalues scaled with the distance to the map's mean
-    // (tens of metres behind a teaching robot) and depended on how the map was cropped.
-    const Eigen::Vector3d c = Tc.translation();
-    const Eigen::Index dim = at.normal_matrix.rows();
-    Eigen::MatrixXd n_inv = Eigen::MatrixXd::Identity(dim, dim);
-    if (dim == 6) {
-      n_inv.block<3, 3>(3, 0) << 0, -c.z(), c.y(), c.z(), 0, -c.x(), -c.y(), c.x(), 0;  // [c]×
-    } else if (dim == 4) {
-      n_inv.block<3, 1>(1, 0) = -Eigen::Vector3d::UnitZ().cross(c);
-    }
-    const Eigen::MatrixXd about_sensor = n_inv.transpose() * at.normal_matrix * n_inv;
-    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(about_sensor);
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(about_sensor(at.normal_matrix, Tc.translation()));
     res.eigenvalues = es.eigenvalues();
     res.eigenvectors = es.eigenvectors();
   }

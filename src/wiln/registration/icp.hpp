@@ -51,7 +51,7 @@ struct IterationTrace {
   double trim_distance = 0;        // largest kept pair distance, m
   double kept_median_range = 0;    // median sensor range of the reading points with a kept pair, m
   double mean_error = 0;           // mean |error| of kept pairs before the update, m
-  Eigen::VectorXd eigenvalues;     // of A at this iteration
+  Eigen::VectorXd eigenvalues;     // of A at this iteration, about the sensor (as IcpResult::eigenvalues)
 };
 
 // Wall-clock time per stage of one registration, ms (the stages of report Fig. 3). Measured with
@@ -82,7 +82,7 @@ struct IcpResult {
   // whatever the pose when points have n_m neighbours within d_max: not a measure of alignment).
   double paired_share = 0;
   std::size_t pairs = 0;
-  Eigen::VectorXd eigenvalues;   // of the normal matrix A, ascending; 6 (rx ry rz tx ty tz) or 4 (yaw tx ty tz)
+  Eigen::VectorXd eigenvalues;   // of the normal matrix A about the sensor, ascending; 6 (rx ry rz tx ty tz) or 4 (yaw tx ty tz)
   Eigen::MatrixXd eigenvectors;  // columns, same order
   Eigen::Index reading_points = 0;  // after the reading filters
   double time_ms = 0;  // registration only (reference preparation is Reference::preparation_ms)

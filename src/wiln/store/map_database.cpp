@@ -732,7 +732,8 @@ void MapDatabase::write_cell(const std::string& map, const CellKey& key, const P
   write_cells(map, {{key, &cell}});
 }
 
-void MapDatabase::write_cells(const std::string& map, const std::vector<std::pair<CellKey, const PointCloud*>>& cells) {
+void MapDatabase::write_cells(const std::string& map, const std::vector<std::pair<CellKey, const PointCloud*>>& cells,
+                              std::optional<std::int64_t> expected_id) {
   require_writable("write cells of map '" + map + "'");
   {
     std::set<CellKey> seen;
@@ -771,6 +772,8 @@ void MapDatabase::write_cells(const std::string& map, const std::vector<std::pai
 
   WriteTransaction tx(db_, name_, "writing cells of map '" + map + "'");
   const std::int64_t id = map_id(map);
+  if (expected_id && id != *expected_id)  // (inside the write lock: no replacement can come between)
+    throw Error(name_ + ": map '" + map + "' was replaced by another map of that name while in use: its cells are not written into the new one");
   for (std::size_t c = 0; c < cells.size(); ++c) {
     const CellKey& k = cells[c].first;
     const std::string doing = "writing map '" + map + "' cell " + key_text(k);

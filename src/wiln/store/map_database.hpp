@@ -141,7 +141,9 @@ class MapDatabase {
   // Cells: a PointCloud with any descriptors, stored bit-exact (compressed, checksummed). Writing a key again
   // replaces it; an empty cloud erases the cell. write_cells is one transaction.
   void write_cell(const std::string& map, const CellKey& key, const PointCloud& cell);
-  void write_cells(const std::string& map, const std::vector<std::pair<CellKey, const PointCloud*>>& cells);
+  // `expected_id`: refuse (in the same transaction) when `map` is no longer the map of that id (it was replaced).
+  void write_cells(const std::string& map, const std::vector<std::pair<CellKey, const PointCloud*>>& cells,
+                   std::optional<std::int64_t> expected_id = std::nullopt);
   std::optional<PointCloud> read_cell(const std::string& map, const CellKey& key) const;  // throws if damaged
   // Several cells from one snapshot, decoded in parallel (e.g. a slab the voxel manager loads); result[i]
   // is keys[i]'s cell or nullopt. Throws for the first damaged one.

@@ -4,7 +4,7 @@
 // the report chose), every sweep is localized, and the orthogonal-exponential controller steers along x_ref.
 //
 // States. WaitingForPose → (operator-given pose) Initializing → Following ⇄ Stopped → NeedsOperator, and
-// GoalReached / Refused at the end. A localization failure (ICP checker failure, overlap below the floor, a jump
+// GoalReached / GoalPassed / Refused at the end. A localization failure (ICP checker failure, overlap below the floor, a jump
 // between prior and ICP beyond the bound) stops the robot at once; `recover_sweeps` good sweeps in a row resume
 // it, otherwise the session asks for an operator (an intervention), who gives a pose again. The controller's
 // safety stop (τ_w) also needs the operator.
