@@ -64,6 +64,7 @@ sim:
     sigma_canopy: 6.0        # m per unit of sky occlusion (Fig. 12: errors up to ≈ 8 m on trails)
     satellites_open: 26
     satellites_canopy: 10
+    antenna: [0.0, 0.0, 1.0]   # phase centre in base_link (x y z, m): gnss.csv holds fixes of this point
   weather:
     precipitation: clear     # clear | snowfall | rain | drizzle
     intensity: 1.5           # mm/h

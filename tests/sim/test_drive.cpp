@@ -187,6 +187,13 @@ TEST(SimDrive, ShippedConfigReadsStrictly) {
   EXPECT_EQ(to_yaml(c), to_yaml(SimConfig{}));
   const YAML::Node bad = config::load_string("sim:\n  lidar:\n    rate_hzz: 5\n");
   EXPECT_THROW(read_sim_config(config::Section(bad["sim"], "sim")), ConfigError);
+  const YAML::Node two = config::load_string("sim:\n  gnss:\n    antenna: [0, 1]\n");
+  try {
+    read_sim_config(config::Section(two["sim"], "sim"));
+    ADD_FAILURE() << "a two-value antenna was accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("gnss.antenna"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

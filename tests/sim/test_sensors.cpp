@@ -212,5 +212,97 @@ TEST(SimSensors, ImuNoiseMatchesBorealtcSnow) {
   }
 }
 
+// A second run on one simulator: reset() starts every sensor's clock again (the wheels used to stay silent until
+// the first run's end time) and the run's collision count.
+TEST(SimSensors, ResetStartsEverySensorClockAgain) {
+  const World w = flat_world(150);
+  SimConfig c = quiet_config();
+  c.gnss.enabled = true;
+  Simulator sim(w, c, 21);
+  sim.reset(0, 0, 0);
+  for (int k = 0; k < 60; ++k) sim.step(0.05, {1.0, 0.0});
+  sim.reset(-20, 0, 0);
+  std::vector<WheelSample> wheels;
+  std::vector<GnssFix> gnss;
+  std::vector<ImuSample> imu;
+  int sweeps = 0;
+  for (int k = 0; k < 20; ++k) {
+    auto out = sim.step(0.05, {1.0, 0.0});
+    wheels.insert(wheels.end(), out.wheels.begin(), out.wheels.end());
+    gnss.insert(gnss.end(), out.gnss.begin(), out.gnss.end());
+    imu.insert(imu.end(), out.imu.begin(), out.imu.end());
+    sweeps += static_cast<int>(out.sweeps.size());
+  }
+  EXPECT_NEAR(static_cast<double>(wheels.size()), c.wheels.rate_hz, 1.0);
+  ASSERT_FALSE(wheels.empty());
+  EXPECT_LE(wheels.front().t, 1.0 / c.wheels.rate_hz + 1e-9);
+  EXPECT_NEAR(static_cast<double>(gnss.size()), c.gnss.rate_hz, 1.0);
+  ASSERT_FALSE(gnss.empty());
+  EXPECT_LE(gnss.front().t, 1.0 / c.gnss.rate_hz + 1e-9);
+  EXPECT_NEAR(static_cast<double>(imu.size()), c.imu.rate_hz, 2.0);
+  EXPECT_EQ(sweeps, 10);
+  EXPECT_EQ(sim.collisions(), 0);
+}
+
+// An operator repositioning the stopped robot: the IMU keeps its rate and phase across the jump and feels no
+// acceleration from it (specific force stays gravity).
+TEST(SimSensors, TeleportKeepsTheImuRateAndFeelsNoJump) {
+  const World w = flat_world(150);
+  SimConfig c = quiet_config();
+  c.imu.vibration_accel = c.imu.vibration_gyro = {0, 0, 0};
+  Simulator sim(w, c, 22);
+  sim.reset(0, 0, 0);
+  std::vector<ImuSample> before, after;
+  for (int k = 0; k < 40; ++k) sim.step(0.05, {1.0, 0.0});
+  for (int k = 0; k < 40; ++k) {  // brake to rest
+    auto out = sim.step(0.05, {0.0, 0.0});
+    before.insert(before.end(), out.imu.begin(), out.imu.end());
+  }
+  ASSERT_LT(std::abs(sim.vehicle().v), 0.01);
+  sim.teleport(25, 10, 1.2);
+  for (int k = 0; k < 20; ++k) {
+    auto out = sim.step(0.05, {0.0, 0.0});
+    after.insert(after.end(), out.imu.begin(), out.imu.end());
+  }
+  ASSERT_FALSE(before.empty());
+  ASSERT_FALSE(after.empty());
+  const double period = 1.0 / c.imu.rate_hz;
+  EXPECT_NEAR(after.front().t - before.back().t, period, 1e-6) << "a sample was skipped or shifted at the jump";
+  for (size_t k = 1; k < after.size(); ++k) EXPECT_NEAR(after[k].t - after[k - 1].t, period, 1e-6);
+  // At rest before the jump (its last half second) and after it, the specific force differs from gravity by
+  // the same noise and bias; a jump felt as motion is metres per second squared.
+  auto worst = [&](const std::vector<ImuSample>& v, size_t from) {
+    double w = 0;
+    for (size_t k = from; k < v.size(); ++k) w = std::max(w, std::abs(v[k].accel.norm() - c.imu.gravity));
+    return w;
+  };
+  const double at_rest = worst(before, before.size() - 50), jumped = worst(after, 0);
+  std::printf("|f| - g at rest %.3f, after the teleport %.3f m/s^2\n", at_rest, jumped);
+  EXPECT_LT(jumped, at_rest + 0.2) << "the jump was felt as an acceleration";
+}
+
+// Fixes are of the antenna (gnss.antenna in base_link), not of the footprint.
+TEST(SimSensors, GnssFixesAreOfTheAntenna) {
+  const World w = flat_world(150);
+  SimConfig c = quiet_config();
+  c.gnss.enabled = true;
+  c.gnss.sigma_open = c.gnss.sigma_canopy = 0;  // no error: the fix is the antenna's true position
+  c.gnss.antenna = {0.3, -0.2, 1.5};
+  Simulator sim(w, c, 23);
+  sim.reset(0, 0, 0.4);
+  int checked = 0;
+  for (int k = 0; k < 40; ++k) {
+    auto out = sim.step(0.05, {1.0, 0.2});
+    for (const auto& f : out.gnss)
+      for (const auto& g : out.truth)
+        if (std::abs(g.t - f.t) < 1e-9) {
+          const Eigen::Vector3d expect = g.pose * Eigen::Vector3d(0.3, -0.2, 1.5);
+          EXPECT_LT((f.position - expect).norm(), 1e-9) << f.position.transpose() << " vs " << expect.transpose();
+          ++checked;
+        }
+  }
+  EXPECT_GE(checked, 9);
+}
+
 }  // namespace
 }  // namespace wiln::sim

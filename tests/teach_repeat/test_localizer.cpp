@@ -34,6 +34,20 @@ PointCloud wall(double stamp) {
   return c;
 }
 
+// A corner of two walls and a floor, points 5–10 cm apart.
+PointCloud corner_map() {
+  PointCloud map(3 * 3600);
+  Eigen::Index n = 0;
+  for (int a = 0; a < 60; ++a)
+    for (int b = 0; b < 60; ++b) {
+      const float u = 0.1f * a - 3.0f, v = 0.05f * b;
+      map.points().col(n++) = Eigen::Vector3f(5.0f, u, v - 1.0f);   // wall ahead
+      map.points().col(n++) = Eigen::Vector3f(u + 2.0f, 3.0f, v - 1.0f);  // wall to the left
+      map.points().col(n++) = Eigen::Vector3f(u + 2.0f, v * 2.0f - 3.0f, -1.0f);  // floor
+    }
+  return map;
+}
+
 }  // namespace
 
 TEST(Localizer, ASweepThePriorCannotPlaceHasNoPose) {
@@ -61,16 +75,7 @@ TEST(Localizer, ASweepThePriorCoversHasAPoseEvenWithoutAMap) {
 // (overlap 1, no jump) without constraining anything. Below min_reading_points it is a localization failure
 // with that cause; the full sweep of the same surfaces is accepted.
 TEST(Localizer, ASweepOfAHandfulOfPointsIsNotAccepted) {
-  // The map: a corner of two walls and a floor, 1 cm apart; the sweep samples the same surfaces.
-  PointCloud map(3 * 3600);
-  Eigen::Index n = 0;
-  for (int a = 0; a < 60; ++a)
-    for (int b = 0; b < 60; ++b) {
-      const float u = 0.1f * a - 3.0f, v = 0.05f * b;
-      map.points().col(n++) = Eigen::Vector3f(5.0f, u, v - 1.0f);   // wall ahead
-      map.points().col(n++) = Eigen::Vector3f(u + 2.0f, 3.0f, v - 1.0f);  // wall to the left
-      map.points().col(n++) = Eigen::Vector3f(u + 2.0f, v * 2.0f - 3.0f, -1.0f);  // floor
-    }
+  const PointCloud map = corner_map();
   const auto reference =
       std::make_shared<const registration::Reference>(map, registration::ReferenceOptions{}, true);
   teach_repeat::PipelineConfig pipeline;
@@ -94,4 +99,62 @@ TEST(Localizer, ASweepOfAHandfulOfPointsIsNotAccepted) {
   all.stamp = 0.9;
   const auto ok = loc.localize(all, reference);
   EXPECT_TRUE(ok.accepted) << ok.cause;
+}
+
+// A stall (the driver or the localizing process stopped: no IMU, no wheels for two seconds) while the robot
+// moved 0.3 m unseen. The prior holds the old pose; the first registration after the stall finds the robot
+// where it is. Without the blind time that jump (beyond the bound) is refused, and so is every sweep after it (the prior
+// never learns): the robot could never resume. With a live prior the same jump is still a wrong minimum.
+TEST(Localizer, AJumpAfterThePriorWasBlindIsAcceptedWithinWhatTheRobotCouldMove) {
+  const PointCloud map = corner_map();
+  const auto reference =
+      std::make_shared<const registration::Reference>(map, registration::ReferenceOptions{}, true);
+  for (const bool stall : {false, true}) {
+    SCOPED_TRACE(stall ? "after a 2 s stall" : "prior live");
+    teach_repeat::PipelineConfig pipeline;
+    pipeline.localizer.icp.reading_filters.clear();
+    // A bound below the offset (0.1 m; 0.5 by default), so that ICP's basin on this small corner is not the test.
+    pipeline.localizer.checks.max_jump_translation = 0.1;
+    teach_repeat::Localizer loc(pipeline.localizer);
+    auto feed = [&](int from, int to) {
+      for (int i = from; i <= to; ++i) {
+        prior::ImuSample s;
+        s.t = 0.01 * i;
+        s.accel = Eigen::Vector3d(0, 0, 9.81);
+        if (i % 10 == 0) loc.add_wheels(prior::WheelSample{s.t, 0.0, 0.0});
+        loc.add_imu(s);
+      }
+    };
+    feed(0, 100);
+    loc.initialize(Isometry3::Identity(), 0.5);
+    if (!stall) feed(101, 300);
+    feed(301, 350);
+    // The robot is 0.3 m further on (x) than the prior says: the lidar sees the map from there.
+    const Isometry3 truth = Eigen::Translation3d(0.3, 0, 0) * loc.lidar_pose(0.5);
+    PointCloud sweep = map;
+    sweep.points() = (truth.inverse().cast<float>() * sweep.points().colwise().homogeneous()).eval();
+    sweep.stamp = 3.4;
+    const auto out = loc.localize(sweep, reference);
+    ASSERT_TRUE(out.icp.usable()) << out.icp.message;
+    EXPECT_NEAR(out.jump_translation, 0.3, 0.03);
+    if (stall) {
+      // The 2 s gap, and the wheels stale until their first sample after it passes the time-jump gate (≈ 0.2 s).
+      EXPECT_GE(out.blind_seconds, 2.0);
+      EXPECT_LE(out.blind_seconds, 2.3);
+      EXPECT_TRUE(out.accepted) << out.cause;
+      EXPECT_NEAR(out.map_robot.translation().x(), 0.3, 0.03);
+      // Anchored again: the blind time is spent, the next sweep from the same place has no jump left.
+      PointCloud again = map;
+      again.points() = sweep.points();
+      again.stamp = 3.45;
+      const auto next = loc.localize(again, reference);
+      EXPECT_TRUE(next.accepted) << next.cause;
+      EXPECT_LT(next.blind_seconds, 1e-9);
+      EXPECT_LT(next.jump_translation, 0.03);
+    } else {
+      EXPECT_LT(out.blind_seconds, 1e-9);
+      EXPECT_FALSE(out.accepted);
+      EXPECT_NE(out.cause.find("jump of"), std::string::npos) << out.cause;
+    }
+  }
 }

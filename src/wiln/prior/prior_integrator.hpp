@@ -63,6 +63,11 @@ class PriorIntegrator {
   bool stationary_start() const { return stationary_start_; }
   const IntegratorOptions& options() const { return opt_; }
   std::int64_t stale_wheel_steps() const { return stale_steps_; }
+  // Integrated seconds in which the prior could not see the motion: wheel odometry missing or stale (the
+  // position held) or an IMU gap longer than madgwick.max_dt (the attitude bridged). Cumulative; the
+  // localizer widens its jump bound by the blind time since its last accepted registration (a stalled driver
+  // or process lets the robot move unseen, and the first registration after it must be able to say so).
+  double blind_seconds() const { return blind_seconds_; }
   // Whether a wheel / body-velocity sample at most wheel_timeout old exists at t (the odometry frame then
   // translates with the robot; without one the prior holds its position).
   bool velocity_fresh(double t) const { return velocity_ && t - velocity_->t <= opt_.wheel_timeout; }
@@ -90,6 +95,7 @@ class PriorIntegrator {
   Eigen::Vector3d position_ = Eigen::Vector3d::Zero();
   bool stationary_start_ = false;
   std::int64_t stale_steps_ = 0;
+  double blind_seconds_ = 0;
   std::optional<double> first_query_;  // time of the first pose integrated (before any wheel sample)
   bool wheels_moved_ = false;  // a wheel sample during the initial IMU window said the robot moved
   TimeJumpGate<ImuSample> imu_gate_;

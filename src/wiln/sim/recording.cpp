@@ -100,7 +100,9 @@ void RunRecorder::finish(const Simulator& sim, const std::map<std::string, std::
   m << "frames:\n  world: \"x east, y north, z up, metres; origin at the garage\"\n"
     << "  base_link: \"footprint centre at ground level, x forward, y left, z up (REP 103)\"\n"
     << "  lidar_extrinsic: \"" << sim.config().lidar.extrinsic << "\"  # base_link -> lidar, x y z roll pitch yaw\n"
-    << "  imu_extrinsic: \"" << sim.config().imu.extrinsic << "\"  # base_link -> imu\n";
+    << "  imu_extrinsic: \"" << sim.config().imu.extrinsic << "\"  # base_link -> imu\n"
+    << "  gnss_antenna: [" << sim.config().gnss.antenna[0] << ", " << sim.config().gnss.antenna[1] << ", "
+    << sim.config().gnss.antenna[2] << "]  # base_link, m: gnss.csv holds fixes of this point\n";
   m << "files:\n"
     << "  sweeps: {pattern: \"sweeps/NNNNNN.ply\", count: " << n_sweeps_ << ", written_every: " << stride_
     << ", written: " << (write_sweeps_ ? "true" : "false") << ", points: " << n_points_

@@ -38,6 +38,12 @@ WheelEncoders::WheelEncoders(const WheelConfig& c, std::uint64_t seed) : c_(c), 
   scale_r_ = 1 + c.scale_error * rng_.normal();
 }
 
+void WheelEncoders::restart() {
+  started_ = false;
+  dist_l_ = dist_r_ = 0;
+  counts_l_ = counts_r_ = 0;
+}
+
 std::optional<WheelSample> WheelEncoders::step(double t, double left, double right, double dt) {
   if (!started_) {
     started_ = true;

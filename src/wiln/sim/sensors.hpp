@@ -49,6 +49,9 @@ class WheelEncoders {
   WheelEncoders(const WheelConfig& c, std::uint64_t seed);
   // Integrates the true track speeds over dt; returns a sample every 1/rate seconds.
   std::optional<WheelSample> step(double t, double left, double right, double dt);
+  // A new run on a new clock (Simulator::reset): the next step starts the sampling afresh; the noise stream and
+  // the drawn scale errors stay (the same encoders).
+  void restart();
 
  private:
   WheelConfig c_;
@@ -65,6 +68,7 @@ class Gnss {
   Gnss(const GnssConfig& c, std::uint64_t seed);
   // `occlusion` ∈ [0, 1]: canopy hiding the sky around the antenna.
   std::optional<GnssFix> step(double t, const Eigen::Vector3d& truth, double occlusion, double dt);
+  void restart() { next_t_ = 0; }  // a new run on a new clock: the next step gives a fix
 
  private:
   GnssConfig c_;

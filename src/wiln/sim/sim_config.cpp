@@ -1,5 +1,6 @@
 #include "wiln/sim/sim_config.hpp"
 
+#include <cmath>
 #include <iomanip>
 #include <sstream>
 
@@ -83,6 +84,7 @@ void visit(GnssConfig& c, V& v) {
   v.num("sigma_canopy", c.sigma_canopy, 0, 100);
   v.num("satellites_open", c.satellites_open, 0, 100);
   v.num("satellites_canopy", c.satellites_canopy, 0, 100);
+  v.list("antenna", c.antenna);
 }
 template <class V>
 void visit(WeatherConfig& c, V& v) {
@@ -181,6 +183,11 @@ SimConfig read_sim_config(config::Section s) {
     bool ok = v->size() == 3;
     for (double x : *v) ok = ok && x >= 0 && x <= 50;
     if (!ok) throw ConfigError("config: '" + s.path() + ".imu.vibration_gyro' and 'vibration_accel' must be three values (x y z) in [0, 50]");
+  }
+  {
+    bool ok = c.gnss.antenna.size() == 3;
+    for (double x : c.gnss.antenna) ok = ok && std::isfinite(x) && std::abs(x) <= 10;
+    if (!ok) throw ConfigError("config: '" + s.path() + ".gnss.antenna' must be three values (x y z in base_link, m) within ±10 m");
   }
   parse_xyz_rpy(c.lidar.extrinsic);  // validates (throws wiln::Error)
   parse_xyz_rpy(c.imu.extrinsic);

@@ -88,6 +88,9 @@ struct GnssConfig {
   double sigma_open = 0.3;         // m, open sky (sub-metre, §5.2)
   double sigma_canopy = 6.0;       // m per unit of sky occlusion (trail occlusion ≈ 0.3–0.6: errors reach ≈ 8 m, Fig. 12)
   double satellites_open = 26, satellites_canopy = 10;
+  // The antenna's phase centre in base_link (x y z, m): fixes are of this point, not of the footprint (on the
+  // report's Husky, the Reach RS+ sits on the mast, §4.1). Compare fixes with `pose * antenna`.
+  std::vector<double> antenna = {0.0, 0.0, 1.0};
 };
 
 struct WeatherConfig {

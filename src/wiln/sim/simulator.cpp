@@ -37,6 +37,12 @@ void Simulator::reset(double x, double y, double yaw) {
   next_sweep_ = 0;
   imu_history_ = 0;
   imu_accum_ = 0;
+  // A new run on a new clock: every sensor samples from t = 0 again and the run's counts start at zero
+  // (without this, a second run on one simulator had no wheel samples until the first run's end time).
+  wheels_.restart();
+  gnss_.restart();
+  collisions_ = 0;
+  in_collision_ = false;
   reported_immobilized_ = false;
   poses_.push(t_, vehicle_.state().pose());
   wall_start_.reset();
@@ -46,7 +52,9 @@ void Simulator::teleport(double x, double y, double yaw) {
   vehicle_.reset(world_, x, y, yaw);
   poses_ = PoseBuffer(1.0);
   poses_.push(t_, vehicle_.state().pose());
-  imu_history_ = 0;
+  // The IMU's difference history becomes "at rest at the new pose": no acceleration from the jump, and no
+  // sample skipped, so the IMU keeps its rate and phase (a restarted history shifted it by two physics steps).
+  imu_prev_[0] = imu_prev_[1] = vehicle_.state().pose() * T_base_imu_;
   in_collision_ = false;
   reported_immobilized_ = false;
 }
@@ -102,7 +110,7 @@ void Simulator::physics_step(StepOutput& out) {
 
   if (auto w = wheels_.step(t_, s.track_left, s.track_right, dt)) out.wheels.push_back(*w);
   if (config_.gnss.enabled) {
-    const Eigen::Vector3d antenna = pose * Eigen::Vector3d(0, 0, 1.0);
+    const Eigen::Vector3d antenna = pose * Eigen::Vector3d(config_.gnss.antenna[0], config_.gnss.antenna[1], config_.gnss.antenna[2]);
     if (auto f = gnss_.step(t_, antenna, sky_occlusion({s.x, s.y}), dt)) out.gnss.push_back(*f);
   }
 

@@ -37,6 +37,13 @@ struct LocalizationChecks {
   // ICP minimum (the report's R11: "a large drift in localization"), not a measurement.
   double max_jump_translation = 0.5;  // m
   double max_jump_rotation = 0.1;     // rad (5.7°)
+  // ... plus what the robot can move while the prior is blind (PriorIntegrator::blind_seconds: wheel odometry
+  // stale or an IMU gap since the last accepted registration): a driver or the localizing process stalls for
+  // seconds, the robot moves unseen (it brakes, or it is pushed), and without this every registration after the
+  // stall is refused for good (the prior holds the old pose and never learns). At most the platform's speed
+  // and turn rate (above Table 1's v_max 1.5 m/s and ω_m 1 rad/s); the overlap check still applies.
+  double blind_speed = 2.0;     // m/s
+  double blind_yaw_rate = 1.0;  // rad/s
 };
 
 LocalizationChecks read_localization_checks(config::Section section);
@@ -56,6 +63,7 @@ struct SweepLocalization {
   Isometry3 map_robot = Isometry3::Identity();          // T_𝒢ℛ at t
   bool has_pose = false;  // false when deskew or the prior failed: the poses above are then not set (identity)
   double jump_translation = 0, jump_rotation = 0; // |prior⁻¹ · estimate|
+  double blind_seconds = 0;  // prior blind since the last accepted registration (widens the jump bound)
   registration::IcpResult icp;
   prior::DeskewReport deskew;
   double deskew_ms = 0, icp_ms = 0;
@@ -97,6 +105,7 @@ class Localizer {
   prior::Deskewer deskewer_;
   registration::Icp icp_;
   Isometry3 map_odom_ = Isometry3::Identity();
+  double blind_at_anchor_ = 0;  // integrator's blind_seconds() at initialize() or the last accepted registration
   bool initialized_ = false;
 };
 

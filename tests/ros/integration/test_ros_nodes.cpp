@@ -2,7 +2,8 @@
 // ROS_HOME, then wiln_sim + wiln_mapper + wiln_path_follower as separate processes. Through the services, a
 // short stretch of path C is taught (the simulator's scripted operator drives it while wiln_mapper records),
 // saved, loaded again, and repeated by wiln_path_follower; the repeat's true path (the simulator's ground truth)
-// is compared with the teach's true path. Every process is started by fork/exec and stopped by its PID with
+// is compared with the teach's true path; midway, the mapper is stalled (SIGSTOP) and the follower's watchdog must
+// stop the robot, which resumes when the mapper does. Every process is started by fork/exec and stopped by its PID with
 // SIGINT (SIGKILL after a grace period), on success and on failure alike; the test asserts each one exited.
 //
 // Cost on CI (2 cores): a reduced lidar (azimuth step 0.8° instead of 0.2°: 450 columns, 14 400 rays per
@@ -317,9 +318,12 @@ TEST(RosNodes, TeachThroughServicesThenRepeatAgainstGroundTruth) {
       std::this_thread::sleep_for(50ms);
     }
     std::lock_guard<std::mutex> lock(obs.m);
+    std::string problems;
+    for (std::size_t i = obs.problems.size() > 8 ? obs.problems.size() - 8 : 0; i < obs.problems.size(); ++i)
+      problems += "  " + obs.problems[i] + "\n";
     ADD_FAILURE() << "timeout waiting for " << what << " (status '" << obs.status << "', sim '" << obs.sim_state
-                  << "', follower '" << obs.follower_state << "')\n"
-                  << logs();
+                  << "', follower '" << obs.follower_state << "')\nlast problems on /diagnostics (of "
+                  << obs.problems.size() << "):\n" << problems << logs();
     return false;
   };
   auto starts = [](const std::string& s, const char* p) { return s.rfind(p, 0) == 0; };
@@ -414,6 +418,25 @@ TEST(RosNodes, TeachThroughServicesThenRepeatAgainstGroundTruth) {
   }
   const auto repeat0 = std::chrono::steady_clock::now();
   ok = ok && call("/play_line");
+  if (ok) {
+    // The mapper stalls mid-repeat (SIGSTOP: no pose, no icp_odom, no acknowledgement). The follower's watchdog
+    // must stop the robot on its own (no callback of its runs without poses), and the repeat must resume once
+    // the mapper does.
+    ok = wait_for("repeating at speed", 120s, [&] { return obs.status == "REPEATING" && obs.speed > 0.5; });
+    if (ok) {
+      ::kill(mapper_pid, SIGSTOP);
+      std::printf("[ stalled  ] wiln_mapper stopped (SIGSTOP)\n");
+      ok = wait_for("the watchdog to stop the robot", 60s, [&] {
+        return starts(obs.follower_state, "STOPPED: no pose from the mapper") && obs.speed < 0.02;
+      });
+      {
+        std::lock_guard<std::mutex> lock(obs.m);
+        std::printf("[ stalled  ] follower: '%s', robot speed %.3f m/s\n", obs.follower_state.c_str(), obs.speed);
+      }
+      ::kill(mapper_pid, SIGCONT);
+      ok = ok && wait_for("the repeat to resume", 120s, [&] { return obs.follower_state == "REPEATING" && obs.speed > 0.3; });
+    }
+  }
   ok = ok && wait_for("GOAL_REACHED", 300s, [&] { return obs.status == "GOAL_REACHED"; });
   const double repeat_wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - repeat0).count();
   if (ok) call("/cancel_trajectory");  // after the goal: a no-op that must still answer
@@ -461,6 +484,5 @@ TEST(RosNodes, TeachThroughServicesThenRepeatAgainstGroundTruth) {
   bool saw_repeating = false;
   for (const auto& s : obs.statuses) saw_repeating = saw_repeating || s == "REPEATING";
   EXPECT_TRUE(saw_repeating);
-  (void)starts;
   fs::remove_all(dir);
 }
