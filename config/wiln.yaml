@@ -188,6 +188,7 @@ teach:
     min_reading_points: 200      # fewer reading points after the filters: too few to constrain the pose
     max_jump_translation: 0.5    # m between the prior and ICP in one sweep: larger is a wrong minimum, not motion
     max_jump_rotation: 0.1       # rad
+    drift_per_metre: 0.05        # ... plus this × the metres the prior integrated since the last accepted registration
     blind_speed: 2.0             # m/s: ... plus this × the seconds the prior was blind (wheels stale, IMU gap)
     blind_yaw_rate: 1.0          # rad/s: ... and this × those seconds (a stall must not refuse every sweep after it)
 
@@ -202,5 +203,6 @@ repeat:
     min_reading_points: 200      # fewer reading points after the filters (a blocked lidar) stops it too
     max_jump_translation: 0.5    # m between prior and ICP in one sweep
     max_jump_rotation: 0.1       # rad
+    drift_per_metre: 0.05        # ... plus this × the metres the prior integrated since the last accepted registration
     blind_speed: 2.0             # m/s: ... plus this × the seconds the prior was blind (wheels stale, IMU gap)
     blind_yaw_rate: 1.0          # rad/s: ... and this × those seconds

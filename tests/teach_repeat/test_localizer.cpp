@@ -158,3 +158,49 @@ TEST(Localizer, AJumpAfterThePriorWasBlindIsAcceptedWithinWhatTheRobotCouldMove)
     }
   }
 }
+
+// A teach driven on through 20 m of rejected sweeps (a blocked lidar): the wheels slipped, the prior is 0.3 m
+// off when the lidar sees again. The bound grows with the distance the prior integrated since the last accepted
+// registration (drift_per_metre), so that first good registration is taken; with a bound that does not grow
+// (drift_per_metre 0), it and every sweep after it would be refused for good.
+TEST(Localizer, AJumpAfterALongStretchWithoutRegistrationIsAcceptedWithinTheOdometryDrift) {
+  const PointCloud map = corner_map();
+  const auto reference =
+      std::make_shared<const registration::Reference>(map, registration::ReferenceOptions{}, true);
+  for (const double drift : {0.05, 0.0}) {
+    SCOPED_TRACE("drift_per_metre " + std::to_string(drift));
+    teach_repeat::PipelineConfig pipeline;
+    pipeline.localizer.icp.reading_filters.clear();
+    pipeline.localizer.checks.max_jump_translation = 0.1;  // below the 0.3 m offset, as above
+    pipeline.localizer.checks.drift_per_metre = drift;
+    teach_repeat::Localizer loc(pipeline.localizer);
+    for (int i = 0; i <= 2100; ++i) {  // 1 s at rest, then backwards at 1 m/s, away from the corner, for 20 s
+      prior::ImuSample s;
+      s.t = 0.01 * i;
+      s.accel = Eigen::Vector3d(0, 0, 9.81);
+      const double v = i > 100 ? -1.0 : 0.0;
+      if (i % 10 == 0) loc.add_wheels(prior::WheelSample{s.t, v, v});
+      loc.add_imu(s);
+      if (i == 100) loc.initialize(Isometry3::Identity(), 0.5);
+    }
+    const double t = 20.9;
+    const Isometry3 prior = loc.lidar_pose(t);
+    ASSERT_NEAR(prior.translation().x() - loc.lidar_pose(0.5).translation().x(), -19.9, 0.1);
+    const Isometry3 truth = Eigen::Translation3d(0.3, 0, 0) * prior;
+    PointCloud sweep = map;
+    sweep.points() = (truth.inverse().cast<float>() * sweep.points().colwise().homogeneous()).eval();
+    sweep.stamp = t;
+    const auto out = loc.localize(sweep, reference);
+    ASSERT_TRUE(out.icp.usable()) << out.icp.message;
+    EXPECT_NEAR(out.jump_translation, 0.3, 0.03);
+    EXPECT_NEAR(out.travelled_m, 19.9, 0.1);  // the wheels moving from 1.1 s to the newest sample at 21 s
+    EXPECT_LT(out.blind_seconds, 1e-9);
+    if (drift > 0) {
+      EXPECT_TRUE(out.accepted) << out.cause;
+      EXPECT_NEAR((out.map_lidar.translation() - truth.translation()).norm(), 0.0, 0.03);
+    } else {
+      EXPECT_FALSE(out.accepted);
+      EXPECT_NE(out.cause.find("after 19.9"), std::string::npos) << out.cause;
+    }
+  }
+}

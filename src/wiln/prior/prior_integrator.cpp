@@ -212,6 +212,7 @@ void PriorIntegrator::step(const ImuSample& s) {
   // gap is not flattened into one straight chord.
   const Eigen::Vector3d v = body_velocity_at(s.t);
   if (!velocity_fresh(s.t) || dt > opt_.madgwick.max_dt) blind_seconds_ += dt;
+  travelled_ += v.norm() * dt;
   // (At most 1000 pieces: a wildly wrong stamp must not stall the loop; the gap is reported anyway.)
   const int pieces = static_cast<int>(std::clamp(std::ceil(dt / opt_.madgwick.max_dt - 1e-9), 1.0, 1000.0));
   for (int j = 0; j < pieces; ++j)

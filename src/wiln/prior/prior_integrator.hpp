@@ -68,6 +68,8 @@ class PriorIntegrator {
   // localizer widens its jump bound by the blind time since its last accepted registration (a stalled driver
   // or process lets the robot move unseen, and the first registration after it must be able to say so).
   double blind_seconds() const { return blind_seconds_; }
+  // Distance the prior integrated (m, cumulative, from the wheel speeds it used): its error grows with it.
+  double travelled() const { return travelled_; }
   // Whether a wheel / body-velocity sample at most wheel_timeout old exists at t (the odometry frame then
   // translates with the robot; without one the prior holds its position).
   bool velocity_fresh(double t) const { return velocity_ && t - velocity_->t <= opt_.wheel_timeout; }
@@ -95,7 +97,7 @@ class PriorIntegrator {
   Eigen::Vector3d position_ = Eigen::Vector3d::Zero();
   bool stationary_start_ = false;
   std::int64_t stale_steps_ = 0;
-  double blind_seconds_ = 0;
+  double blind_seconds_ = 0, travelled_ = 0;
   std::optional<double> first_query_;  // time of the first pose integrated (before any wheel sample)
   bool wheels_moved_ = false;  // a wheel sample during the initial IMU window said the robot moved
   TimeJumpGate<ImuSample> imu_gate_;

@@ -27,6 +27,7 @@ LocalizationChecks read_localization_checks(config::Section s) {
   c.min_reading_points = s.integer("min_reading_points", c.min_reading_points, 0, 10000000);
   c.max_jump_translation = s.number("max_jump_translation", c.max_jump_translation, 1e-3, 100.0);
   c.max_jump_rotation = s.number("max_jump_rotation", c.max_jump_rotation, 1e-4, 3.2);
+  c.drift_per_metre = s.number("drift_per_metre", c.drift_per_metre, 0.0, 1.0);
   c.blind_speed = s.number("blind_speed", c.blind_speed, 0.0, 20.0);
   c.blind_yaw_rate = s.number("blind_yaw_rate", c.blind_yaw_rate, 0.0, 10.0);
   s.finish();
@@ -46,8 +47,13 @@ double Localizer::prior_newest() const {
 
 void Localizer::initialize(const Isometry3& map_robot, double t) {
   map_odom_ = clean(map_robot * integrator_.trajectory().at(t).inverse());
-  blind_at_anchor_ = integrator_.blind_seconds();
+  anchor();
   initialized_ = true;
+}
+
+void Localizer::anchor() {
+  blind_at_anchor_ = integrator_.blind_seconds();
+  travelled_at_anchor_ = integrator_.travelled();
 }
 
 Isometry3 Localizer::robot_pose(double t) const { return map_odom_ * integrator_.trajectory().at(t); }
@@ -98,11 +104,14 @@ SweepLocalization Localizer::localize(PointCloud& sweep, std::shared_ptr<const r
     } else {
       const LocalizationChecks& c = config_.checks;
       out.blind_seconds = std::max(0.0, integrator_.blind_seconds() - blind_at_anchor_);
-      const double bound_t = c.max_jump_translation + c.blind_speed * out.blind_seconds;
+      out.travelled_m = std::max(0.0, integrator_.travelled() - travelled_at_anchor_);
+      const double bound_t =
+          c.max_jump_translation + c.drift_per_metre * out.travelled_m + c.blind_speed * out.blind_seconds;
       const double bound_r = c.max_jump_rotation + c.blind_yaw_rate * out.blind_seconds;
       if (out.jump_translation > bound_t || out.jump_rotation > bound_r) {
         why << "jump of " << out.jump_translation << " m / " << out.jump_rotation << " rad between prior and ICP (bounds "
             << bound_t << " m / " << bound_r << " rad";
+        why << " after " << out.travelled_m << " m";
         if (out.blind_seconds > 0) why << ", the prior blind for " << out.blind_seconds << " s";
         why << ")";
       }
@@ -116,7 +125,7 @@ SweepLocalization Localizer::localize(PointCloud& sweep, std::shared_ptr<const r
   out.map_robot = out.map_lidar * config_.prior.robot_to_lidar.inverse();
   // New correction: the estimate at t replaces the prior's map pose at t.
   map_odom_ = clean(out.map_robot * integrator_.trajectory().at(out.t).inverse());
-  blind_at_anchor_ = integrator_.blind_seconds();
+  anchor();
   return out;
 }
 

@@ -32,16 +32,21 @@ struct LocalizationChecks {
   // blocked (mud, a person in front) leaves a handful of points that ICP aligns "perfectly" (overlap 1, small
   // jump) without constraining the pose. An RS-32 sweep keeps ≈ 38 000.
   int min_reading_points = 200;
-  // Largest plausible prior error accumulated over one sweep interval: wheel odometry slips a few percent on
-  // snow, so at 1.5 m/s a 0.1 s sweep cannot move the estimate by a metre. A bigger correction is a wrong
-  // ICP minimum (the report's R11: "a large drift in localization"), not a measurement.
+  // Largest plausible prior error accumulated since the last accepted registration: wheel odometry slips a
+  // few percent on snow, so at 1.5 m/s a 0.1 s sweep cannot move the estimate by a metre. A bigger correction
+  // is a wrong ICP minimum (the report's R11: "a large drift in localization"), not a measurement.
   double max_jump_translation = 0.5;  // m
   double max_jump_rotation = 0.1;     // rad (5.7°)
-  // ... plus what the robot can move while the prior is blind (PriorIntegrator::blind_seconds: wheel odometry
-  // stale or an IMU gap since the last accepted registration): a driver or the localizing process stalls for
-  // seconds, the robot moves unseen (it brakes, or it is pushed), and without this every registration after the
-  // stall is refused for good (the prior holds the old pose and never learns). At most the platform's speed
-  // and turn rate (above Table 1's v_max 1.5 m/s and ω_m 1 rad/s); the overlap check still applies.
+  // The prior's error grows while no registration is accepted, and a fixed bound then refuses every sweep after
+  // a long enough stretch for good (the prior never learns): the bound grows with it, so that the first good
+  // registration after the stretch is taken (the overlap check still applies, and a repeat has stopped the
+  // robot at the first failure anyway).
+  //  - drift_per_metre × the distance the prior integrated since then: odometry slip on snow (a teach driven on
+  //    through a blocked lidar, through an open field);
+  //  - blind_speed / blind_yaw_rate × the seconds the prior was blind since then (PriorIntegrator::
+  //    blind_seconds: wheel odometry stale, an IMU gap): a driver or the localizing process stalls and the robot
+  //    moves unseen. At most the platform's speed and turn rate (above Table 1's v_max 1.5 m/s, ω_m 1 rad/s).
+  double drift_per_metre = 0.05;
   double blind_speed = 2.0;     // m/s
   double blind_yaw_rate = 1.0;  // rad/s
 };
@@ -63,7 +68,9 @@ struct SweepLocalization {
   Isometry3 map_robot = Isometry3::Identity();          // T_𝒢ℛ at t
   bool has_pose = false;  // false when deskew or the prior failed: the poses above are then not set (identity)
   double jump_translation = 0, jump_rotation = 0; // |prior⁻¹ · estimate|
-  double blind_seconds = 0;  // prior blind since the last accepted registration (widens the jump bound)
+  // Since the last accepted registration (they widen the jump bound): seconds the prior was blind, metres it
+  // integrated.
+  double blind_seconds = 0, travelled_m = 0;
   registration::IcpResult icp;
   prior::DeskewReport deskew;
   double deskew_ms = 0, icp_ms = 0;
@@ -99,13 +106,15 @@ class Localizer {
   const Isometry3& map_from_odometry() const { return map_odom_; }
 
  private:
+  void anchor();  // the prior's blind time and distance now: the jump bound's widening starts again from here
   LocalizerConfig config_;
   prior::Warnings warnings_;
   prior::PriorIntegrator integrator_;
   prior::Deskewer deskewer_;
   registration::Icp icp_;
   Isometry3 map_odom_ = Isometry3::Identity();
-  double blind_at_anchor_ = 0;  // integrator's blind_seconds() at initialize() or the last accepted registration
+  // The integrator's blind_seconds() and travelled() at initialize() or the last accepted registration.
+  double blind_at_anchor_ = 0, travelled_at_anchor_ = 0;
   bool initialized_ = false;
 };
 
