@@ -10,6 +10,7 @@
 #include "wiln/core/error.hpp"
 #include "wiln/registration/kdtree.hpp"
 #include "wiln/registration/matcher.hpp"
+#include "wiln/registration/outlier_filter.hpp"
 
 using namespace wiln;
 using namespace wiln::registration;
@@ -112,4 +113,34 @@ TEST(KdTreeMatcher, RejectsBadOptions) {
   o.knn = 7;
   o.max_distance = 0;
   EXPECT_THROW(KdTreeMatcher{o}, Error);
+}
+
+// The surface-normal outlier filter judges only pairs whose two normals are real: a degenerate one (normal_valid
+// 0, its "normal" only the direction to the sensor) keeps the pair, whichever side it is on.
+TEST(SurfaceNormalOutlierFilter, JudgesOnlyPairsOfValidNormals) {
+  using namespace wiln::registration;
+  Matches m;
+  m.knn = 1;
+  m.count = {1, 1, 1, 1};
+  m.reference = {0, 1, 2, 3};
+  m.sq_distance = {0.01f, 0.01f, 0.01f, 0.01f};
+  Eigen::Matrix3Xf rn(3, 4);
+  Eigen::MatrixXf qn(3, 4);
+  // Pair 0 agrees; pairs 1–3 are 90° apart (a floor against a wall).
+  rn << 0, 0, 0, 0,  //
+      0, 0, 0, 0,    //
+      1, 1, 1, 1;
+  qn << 0, 1, 1, 1,  //
+      0, 0, 0, 0,    //
+      1, 0, 0, 0;
+  Eigen::MatrixXf rvalid(1, 4), qvalid(1, 4);
+  rvalid << 1, 1, 0, 1;  // pair 2: the reading's normal degenerate
+  qvalid << 1, 1, 1, 0;  // pair 3: the reference's
+  const SurfaceNormalOutlierFilter f(0.5, 10);
+  std::vector<float> w(4, 1.0f);
+  f.apply(m, rn, &rvalid, qn, &qvalid, w);
+  EXPECT_EQ(w, (std::vector<float>{1, 0, 1, 1}));
+  std::vector<float> all(4, 1.0f);
+  f.apply(m, rn, nullptr, qn, nullptr, all);  // no validity: every normal compared
+  EXPECT_EQ(all, (std::vector<float>{1, 0, 0, 0}));
 }

@@ -74,15 +74,20 @@ SurfaceNormalOutlierFilter::SurfaceNormalOutlierFilter(double max_angle, int knn
   if (knn < 3) throw ConfigError("surface normal outlier filter: knn must be ≥ 3");
 }
 
-void SurfaceNormalOutlierFilter::apply(const Matches& m, const Eigen::Matrix3Xf& rn, const Eigen::MatrixXf& qn,
+void SurfaceNormalOutlierFilter::apply(const Matches& m, const Eigen::Matrix3Xf& rn, const Eigen::MatrixXf* rvalid,
+                                       const Eigen::MatrixXf& qn, const Eigen::MatrixXf* qvalid,
                                        std::vector<float>& weights) const {
-  for (Eigen::Index i = 0; i < m.reading_size(); ++i)
+  for (Eigen::Index i = 0; i < m.reading_size(); ++i) {
+    if (rvalid && !((*rvalid)(0, i) > 0)) continue;  // no reading normal to compare
     for (int j = 0; j < m.count[static_cast<size_t>(i)]; ++j) {
       const size_t s = static_cast<size_t>(i) * m.knn + j;
       if (weights[s] <= 0) continue;
-      const float c = std::abs(rn.col(i).dot(qn.col(m.reference[s])));
+      const auto q = m.reference[s];
+      if (qvalid && !((*qvalid)(0, q) > 0)) continue;
+      const float c = std::abs(rn.col(i).dot(qn.col(q)));
       if (!(c >= min_cos_)) weights[s] = 0.0f;
     }
+  }
 }
 
 }  // namespace wiln::registration

@@ -25,14 +25,18 @@ class TrimmedDistanceOutlierFilter {
 
 // Surface-normal outlier filter (libpointmatcher's SurfaceNormalOutlierFilter; not in Table 1): a pair is
 // rejected when the reading point's normal and the reference normal differ by more than max_angle (normals
-// are sign-ambiguous: |cos| is compared). Needs reading normals, computed once per reading.
+// are sign-ambiguous: |cos| is compared). Needs reading normals, computed once per reading. A pair where either
+// normal is degenerate (descriptor normal_valid = 0: a line, a lone point; its "normal" is only the direction to
+// the sensor) is not judged: kept, as libpointmatcher keeps pairs it has no normal information for.
 class SurfaceNormalOutlierFilter {
  public:
   SurfaceNormalOutlierFilter(double max_angle, int knn);
   double max_angle() const { return max_angle_; }
   int knn() const { return knn_; }
-  // Multiplies `weights` by 0 where the normals disagree. reading_normals: 3×N in the reference frame.
-  void apply(const Matches& matches, const Eigen::Matrix3Xf& reading_normals, const Eigen::MatrixXf& reference_normals,
+  // Multiplies `weights` by 0 where the normals disagree. reading_normals: 3×N in the reference frame. The
+  // validity rows (normal_valid, 1×N) may be null: every normal is then taken as valid.
+  void apply(const Matches& matches, const Eigen::Matrix3Xf& reading_normals, const Eigen::MatrixXf* reading_valid,
+             const Eigen::MatrixXf& reference_normals, const Eigen::MatrixXf* reference_valid,
              std::vector<float>& weights) const;
 
  private:
