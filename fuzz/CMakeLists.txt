@@ -45,3 +45,18 @@ add_executable(fuzz_cloud_message fuzz_cloud_message.cpp)
 target_compile_options(fuzz_cloud_message PRIVATE ${WILN_FUZZ_FLAGS})
 target_link_options(fuzz_cloud_message PRIVATE -fsanitize=fuzzer,address,undefined)
 target_link_libraries(fuzz_cloud_message PRIVATE wiln_cloud_message_fuzz wiln_options)
+
+# ROS 1 bag reading (ros/bag: wiln's raw record scan and chunk check, then rosbag_storage), when the adapter is
+# built. The adapter's sources are compiled again with the instrumentation; rosbag_storage itself is not
+# instrumented (a crash in it still ends the run; it shows where wiln's checks let a bad file through).
+if(TARGET wiln_ros_bag)
+  file(GLOB WILN_FUZZ_BAG_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/ros/bag/src/*.cpp)
+  add_library(wiln_bag_fuzz STATIC ${WILN_FUZZ_BAG_SOURCES})
+  target_include_directories(wiln_bag_fuzz PUBLIC ${PROJECT_SOURCE_DIR}/ros/bag/include)
+  target_link_libraries(wiln_bag_fuzz PUBLIC wiln_core wiln_prior wiln_sim PRIVATE wiln_ros_msgs wiln_ros_deps wiln_options)
+  target_compile_options(wiln_bag_fuzz PRIVATE ${WILN_FUZZ_FLAGS})
+  add_executable(fuzz_bag fuzz_bag.cpp)
+  target_compile_options(fuzz_bag PRIVATE ${WILN_FUZZ_FLAGS})
+  target_link_options(fuzz_bag PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_libraries(fuzz_bag PRIVATE wiln_bag_fuzz wiln_options)
+endif()

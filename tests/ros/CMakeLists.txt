@@ -7,6 +7,11 @@ if(TARGET wiln_ros_bag)
   # The tests write raw ROS messages (e.g. a PointCloud2 without z) through the adapter's private header.
   target_include_directories(wiln_ros_tests PRIVATE ${PROJECT_SOURCE_DIR}/ros/bag/src ${PROJECT_SOURCE_DIR}/fuzz)
   target_link_libraries(wiln_ros_tests PRIVATE wiln_ros_msgs)  # that header includes ros/common's msgs.hpp
+  # fuzz/fuzz_bag.cpp: the bag reader's fuzz harness, replayed over fuzz/corpus/bag by corpus/test_bag_corpus.cpp
+  # (its own binary: each harness defines the libFuzzer entry point).
+  wiln_add_test(wiln_ros_bag_corpus_tests SOURCES corpus/test_bag_corpus.cpp ${PROJECT_SOURCE_DIR}/fuzz/fuzz_bag.cpp
+                DEPS wiln_ros_bag wiln_prior LABELS ros)
+  target_include_directories(wiln_ros_bag_corpus_tests PRIVATE ${PROJECT_SOURCE_DIR}/fuzz)
 endif()
 
 # `wiln bag ...` end to end (the program built with the adapter).
