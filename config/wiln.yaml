@@ -189,8 +189,10 @@ teach:
     max_jump_translation: 0.5    # m between the prior and ICP in one sweep: larger is a wrong minimum, not motion
     max_jump_rotation: 0.1       # rad
     drift_per_metre: 0.05        # ... plus this × the metres the prior integrated since the last accepted registration
-    blind_speed: 2.0             # m/s: ... plus this × the seconds the prior was blind (wheels stale, IMU gap)
-    blind_yaw_rate: 1.0          # rad/s: ... and this × those seconds (a stall must not refuse every sweep after it)
+    blind_speed: 2.0             # m/s: ... plus this × the seconds the prior could not see translation (wheels stale, IMU gap)
+    blind_yaw_rate: 1.0          # rad/s: rotation bound + this × the seconds of IMU gaps (a stall must not refuse every sweep after it)
+    max_widening_translation: 2.0  # m: at most this much wider (ICP's basin: beyond it an operator gives the pose)
+    max_widening_rotation: 0.5     # rad
 
 # Repeat phase (report §3.4–3.5; issue 6): starting from the operator-given pose, and localization failures.
 repeat:
@@ -204,5 +206,7 @@ repeat:
     max_jump_translation: 0.5    # m between prior and ICP in one sweep
     max_jump_rotation: 0.1       # rad
     drift_per_metre: 0.05        # ... plus this × the metres the prior integrated since the last accepted registration
-    blind_speed: 2.0             # m/s: ... plus this × the seconds the prior was blind (wheels stale, IMU gap)
-    blind_yaw_rate: 1.0          # rad/s: ... and this × those seconds
+    blind_speed: 2.0             # m/s: ... plus this × the seconds the prior could not see translation (wheels stale, IMU gap)
+    blind_yaw_rate: 1.0          # rad/s: rotation bound + this × the seconds of IMU gaps
+    max_widening_translation: 2.0  # m: at most this much wider
+    max_widening_rotation: 0.5     # rad

@@ -116,13 +116,40 @@ TEST(Odometry, AMessageStampedInTheFutureIsDroppedAndARealGapIsKept) {
   EXPECT_NEAR(gap.trajectory().end_time(), 10.0, 1e-9);
   EXPECT_FALSE(gap.trajectory().covers(5.0));
   EXPECT_EQ(counted.count("imu_time_glitch"), 1);  // (no new one)
-  // Two real gaps in a row (2 s each): the second does not make the first a "glitch"; both are kept.
+  // Two real gaps in a row (2 s each) with one sample between them: that sample cannot be told from a glitch
+  // (nothing continues from it) and is dropped; the stream goes on after the second gap.
   PriorIntegrator two(IntegratorOptions{}, &counted);
   for (const auto& s : imu)
     if (s.t < 4.0 || std::abs(s.t - 6.0) < 1e-9 || s.t >= 8.0) two.add_imu(s);
   EXPECT_NEAR(two.trajectory().end_time(), 10.0, 1e-9);
   EXPECT_TRUE(two.trajectory().covers(9.0));
-  EXPECT_EQ(counted.count("imu_time_glitch"), 1);
+  EXPECT_EQ(counted.count("imu_time_glitch"), 2);
+  // Two far-future stamps in a row (+100 s, then +200 s): both are glitches, and the stream goes on (a rule that
+  // took the second as "continuing" the first would have accepted +100 s, and every correct sample after it would
+  // be out of order: the prior stopped for good).
+  Warnings pair([](const std::string&) {});
+  PriorIntegrator twice(IntegratorOptions{}, &pair);
+  for (const auto& s : imu) {
+    if (std::abs(s.t - 3.0) < 1e-9)
+      for (double ahead : {100.0, 200.0}) {
+        ImuSample g = s;
+        g.t += ahead;
+        twice.add_imu(g);
+      }
+    twice.add_imu(s);
+  }
+  EXPECT_NEAR(twice.trajectory().end_time(), 10.0, 1e-9);
+  EXPECT_EQ(pair.count("imu_time_glitch"), 2);
+  EXPECT_EQ(pair.count("imu_out_of_order"), 0);
+  // A stream ending on a held sample (a jump, nothing after it): dropped and said, not integrated over the jump.
+  PriorIntegrator last(IntegratorOptions{}, &pair);
+  for (const auto& s : imu) last.add_imu(s);
+  ImuSample end = imu.back();
+  end.t += 50.0;
+  last.add_imu(end);
+  last.finish();
+  EXPECT_NEAR(last.trajectory().end_time(), 10.0, 1e-9);
+  EXPECT_EQ(pair.count("imu_last_held"), 1);
   // A glitch as the very first sample (nothing to judge it against): the initialisation window restarts from
   // the samples that follow instead of rejecting them all.
   Warnings first([](const std::string&) {});
@@ -134,6 +161,21 @@ TEST(Odometry, AMessageStampedInTheFutureIsDroppedAndARealGapIsKept) {
   EXPECT_TRUE(early.filter().initialized());
   EXPECT_NEAR(early.trajectory().end_time(), 10.0, 1e-9);
   EXPECT_EQ(first.count("imu_time_glitch"), 1);
+  // A sample stamped far in the past once the window holds good samples: rejected, the window kept (only a
+  // window of one sample, the mis-stamped first, is restarted).
+  Warnings later([](const std::string&) {});
+  PriorIntegrator kept(IntegratorOptions{}, &later);
+  for (std::size_t i = 0; i < imu.size(); ++i) {
+    kept.add_imu(imu[i]);
+    if (i == 5) {
+      ImuSample past = imu[i];
+      past.t -= 50.0;
+      kept.add_imu(past);
+    }
+  }
+  EXPECT_EQ(later.count("imu_time_glitch"), 0);
+  EXPECT_EQ(later.count("imu_out_of_order"), 1);
+  EXPECT_NEAR(kept.trajectory().start_time(), imu.front().t, 1e-9);
 }
 
 TEST(Odometry, ASlowTurnAtStartIsNotTakenForAGyroBiasWhenTheWheelsSeeIt) {
@@ -146,6 +188,15 @@ TEST(Odometry, ASlowTurnAtStartIsNotTakenForAGyroBiasWhenTheWheelsSeeIt) {
   const PriorIntegrator with_wheels = run_prior(turning.imu_stream(2.0), w, IntegratorOptions{});
   EXPECT_FALSE(with_wheels.stationary_start());
   EXPECT_EQ(with_wheels.filter().gyro_bias().norm(), 0.0);
+  // At rest, the encoders' noise alone reads ±0.015 rad/s in single samples: their mean says "at rest", and the
+  // bias is estimated.
+  sim::Motion still;
+  WheelData noisy;
+  for (int k = 0; k <= 20; ++k) {
+    const double e = (k % 2 ? 1 : -1) * 0.0075;  // m/s per track: yaw rate ±0.015 rad/s on a 1 m track
+    noisy.wheels.push_back(WheelSample{k * 0.1, -e, e});
+  }
+  EXPECT_TRUE(run_prior(still.imu_stream(2.0), noisy, IntegratorOptions{}).stationary_start());
   const PriorIntegrator imu_only = run_prior(turning.imu_stream(2.0), WheelData{}, IntegratorOptions{});
   EXPECT_TRUE(imu_only.stationary_start());  // the documented limit without wheels: taken as a bias
   EXPECT_NEAR(imu_only.filter().gyro_bias().z(), 0.03, 1e-6);

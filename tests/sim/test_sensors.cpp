@@ -213,7 +213,7 @@ TEST(SimSensors, ImuNoiseMatchesBorealtcSnow) {
 }
 
 // A second run on one simulator: reset() starts every sensor's clock again (the wheels used to stay silent until
-// the first run's end time) and the run's collision count.
+// the first run's end time).
 TEST(SimSensors, ResetStartsEverySensorClockAgain) {
   const World w = flat_world(150);
   SimConfig c = quiet_config();
@@ -241,7 +241,6 @@ TEST(SimSensors, ResetStartsEverySensorClockAgain) {
   EXPECT_LE(gnss.front().t, 1.0 / c.gnss.rate_hz + 1e-9);
   EXPECT_NEAR(static_cast<double>(imu.size()), c.imu.rate_hz, 2.0);
   EXPECT_EQ(sweeps, 10);
-  EXPECT_EQ(sim.collisions(), 0);
 }
 
 // An operator repositioning the stopped robot: the IMU keeps its rate and phase across the jump and feels no

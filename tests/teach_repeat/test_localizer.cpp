@@ -109,12 +109,14 @@ TEST(Localizer, AJumpAfterThePriorWasBlindIsAcceptedWithinWhatTheRobotCouldMove)
   const PointCloud map = corner_map();
   const auto reference =
       std::make_shared<const registration::Reference>(map, registration::ReferenceOptions{}, true);
-  for (const bool stall : {false, true}) {
-    SCOPED_TRACE(stall ? "after a 2 s stall" : "prior live");
+  for (const int run : {0, 1, 2}) {
+    const bool stall = run > 0, capped = run == 2;
+    SCOPED_TRACE(capped ? "after a 2 s stall, widening capped at 0.1 m" : stall ? "after a 2 s stall" : "prior live");
     teach_repeat::PipelineConfig pipeline;
     pipeline.localizer.icp.reading_filters.clear();
     // A bound below the offset (0.1 m; 0.5 by default), so that ICP's basin on this small corner is not the test.
     pipeline.localizer.checks.max_jump_translation = 0.1;
+    if (capped) pipeline.localizer.checks.max_widening_translation = 0.1;  // 0.2 m in all: still below 0.3 m
     teach_repeat::Localizer loc(pipeline.localizer);
     auto feed = [&](int from, int to) {
       for (int i = from; i <= to; ++i) {
@@ -137,10 +139,17 @@ TEST(Localizer, AJumpAfterThePriorWasBlindIsAcceptedWithinWhatTheRobotCouldMove)
     const auto out = loc.localize(sweep, reference);
     ASSERT_TRUE(out.icp.usable()) << out.icp.message;
     EXPECT_NEAR(out.jump_translation, 0.3, 0.03);
-    if (stall) {
-      // The 2 s gap, and the wheels stale until their first sample after it passes the time-jump gate (≈ 0.2 s).
-      EXPECT_GE(out.blind_seconds, 2.0);
-      EXPECT_LE(out.blind_seconds, 2.3);
+    if (capped) {
+      EXPECT_FALSE(out.accepted);
+      EXPECT_NEAR(out.bound_translation, 0.2, 1e-9);
+      EXPECT_NE(out.cause.find("the prior blind for"), std::string::npos) << out.cause;
+    } else if (stall) {
+      // The 2 s gap, and the wheels stale until their first sample after it passes the time-jump gate (≈ 0.2 s);
+      // the gyro was not read for the gap beyond max_dt.
+      EXPECT_GE(out.unseen.translation_blind_s, 2.0);
+      EXPECT_LE(out.unseen.translation_blind_s, 2.3);
+      EXPECT_NEAR(out.unseen.imu_gap_s, 2.01 - 0.05, 0.011);
+      EXPECT_NEAR(out.bound_rotation, 0.1 + 0.5, 1e-9);  // capped at max_widening_rotation
       EXPECT_TRUE(out.accepted) << out.cause;
       EXPECT_NEAR(out.map_robot.translation().x(), 0.3, 0.03);
       // Anchored again: the blind time is spent, the next sweep from the same place has no jump left.
@@ -149,10 +158,10 @@ TEST(Localizer, AJumpAfterThePriorWasBlindIsAcceptedWithinWhatTheRobotCouldMove)
       again.stamp = 3.45;
       const auto next = loc.localize(again, reference);
       EXPECT_TRUE(next.accepted) << next.cause;
-      EXPECT_LT(next.blind_seconds, 1e-9);
+      EXPECT_LT(next.unseen.translation_blind_s, 1e-9);
       EXPECT_LT(next.jump_translation, 0.03);
     } else {
-      EXPECT_LT(out.blind_seconds, 1e-9);
+      EXPECT_LT(out.unseen.translation_blind_s, 1e-9);
       EXPECT_FALSE(out.accepted);
       EXPECT_NE(out.cause.find("jump of"), std::string::npos) << out.cause;
     }
@@ -185,7 +194,7 @@ TEST(Localizer, AJumpAfterALongStretchWithoutRegistrationIsAcceptedWithinTheOdom
     }
     const double t = 20.9;
     const Isometry3 prior = loc.lidar_pose(t);
-    ASSERT_NEAR(prior.translation().x() - loc.lidar_pose(0.5).translation().x(), -19.9, 0.1);
+    ASSERT_NEAR(prior.translation().x() - loc.lidar_pose(0.5).translation().x(), -19.8, 0.05);
     const Isometry3 truth = Eigen::Translation3d(0.3, 0, 0) * prior;
     PointCloud sweep = map;
     sweep.points() = (truth.inverse().cast<float>() * sweep.points().colwise().homogeneous()).eval();
@@ -193,14 +202,14 @@ TEST(Localizer, AJumpAfterALongStretchWithoutRegistrationIsAcceptedWithinTheOdom
     const auto out = loc.localize(sweep, reference);
     ASSERT_TRUE(out.icp.usable()) << out.icp.message;
     EXPECT_NEAR(out.jump_translation, 0.3, 0.03);
-    EXPECT_NEAR(out.travelled_m, 19.9, 0.1);  // the wheels moving from 1.1 s to the newest sample at 21 s
-    EXPECT_LT(out.blind_seconds, 1e-9);
+    EXPECT_NEAR(out.unseen.travelled_m, 19.8, 0.02);  // at the sweep's time: the wheels moving from 1.1 s to 20.9 s
+    EXPECT_LT(out.unseen.translation_blind_s, 1e-9);
     if (drift > 0) {
       EXPECT_TRUE(out.accepted) << out.cause;
       EXPECT_NEAR((out.map_lidar.translation() - truth.translation()).norm(), 0.0, 0.03);
     } else {
       EXPECT_FALSE(out.accepted);
-      EXPECT_NE(out.cause.find("after 19.9"), std::string::npos) << out.cause;
+      EXPECT_NE(out.cause.find("after 19.8"), std::string::npos) << out.cause;
     }
   }
 }

@@ -423,19 +423,27 @@ class Mapper {
     diag_pub_.publish(a);
   }
 
-  void report_error(double stamp, const std::string& what) {
-    ++errors_;
-    last_cause_ = what;
-    ROS_WARN_THROTTLE(1.0, "wiln_mapper: %s", what.c_str());
-    rosmsg::DiagnosticArray a;
-    a.header.stamp = rosmsg::to_ros_time(std::max(stamp, 1e-6), "diagnostics");
-    rosmsg::DiagnosticStatus st;
-    st.name = "wiln_mapper: registration";
-    st.level = rosmsg::DiagnosticStatus::ERROR;
-    st.message = what;
-    a.status.push_back(st);
-    diag_pub_.publish(a);
-    publish_status();
+  // Never throws: it is the last word of the catch blocks around a sweep (a throw from here would make the caller
+  // drop the next, unrelated sweep as well).
+  void report_error(double stamp, const std::string& what) noexcept {
+    try {
+      ++errors_;
+      last_cause_ = what;
+      ROS_WARN_THROTTLE(1.0, "wiln_mapper: %s", what.c_str());
+      rosmsg::DiagnosticArray a;
+      a.header.stamp = rosmsg::to_ros_time(std::max(stamp, 1e-6), "diagnostics");
+      rosmsg::DiagnosticStatus st;
+      st.name = "wiln_mapper: registration";
+      st.level = rosmsg::DiagnosticStatus::ERROR;
+      st.message = what;
+      a.status.push_back(st);
+      diag_pub_.publish(a);
+      publish_status();
+    } catch (const std::exception& e) {
+      ROS_ERROR("wiln_mapper: could not report '%s': %s", what.c_str(), e.what());
+    } catch (...) {
+      ROS_ERROR("wiln_mapper: could not report '%s'", what.c_str());
+    }
   }
 
   void publish_local_map(const registration::Reference& ref, double t) {

@@ -2,9 +2,9 @@
 
 #include "wiln/core/error.hpp"
 
-#include <memory>
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <cstdio>
 #include <string>
 
@@ -55,14 +55,18 @@ void PriorIntegrator::add_checked_velocity(const BodyVelocity& v) {
 }
 
 void PriorIntegrator::add_velocity(const BodyVelocity& v) {
-  // While the attitude initialises: did the wheels say the robot moves (then its gyro mean is no bias)?
-  if (!filter_.initialized() && (v.linear.norm() > 0.02 || std::abs(v.yaw_rate) > 0.01)) wheels_moved_ = true;
   if (velocity_ && !(v.t > velocity_->t)) {
     char buf[160];
     std::snprintf(buf, sizeof buf, "wheel sample at t=%.6f s rejected: not after the previous one (%.6f s)", v.t,
                   velocity_->t);
     warnings_->warn("wheel_out_of_order", buf);
     return;
+  }
+  // While the attitude initialises: do the wheels say the robot moves (then its gyro mean is no bias)?
+  if (!filter_.initialized()) {
+    init_speed_sum_ += v.linear.norm();
+    init_yaw_rate_sum_ += v.yaw_rate;
+    ++init_wheel_samples_;
   }
   if (velocity_ && v.t - velocity_->t <= opt_.wheel_timeout) {
     BodyVelocity a = v;
@@ -72,6 +76,28 @@ void PriorIntegrator::add_velocity(const BodyVelocity& v) {
     acceleration_.reset();  // after a gap the difference is not an acceleration
   }
   velocity_ = v;
+}
+
+bool PriorIntegrator::wheels_moved() const {
+  if (init_wheel_samples_ == 0) return false;
+  const double n = init_wheel_samples_;
+  return init_speed_sum_ / n > 0.05 || std::abs(init_yaw_rate_sum_ / n) > 0.02;  // m/s, rad/s
+}
+
+void PriorIntegrator::clear_init_window() {
+  init_window_.clear();
+  init_compensated_.clear();
+  init_speed_sum_ = init_yaw_rate_sum_ = 0;
+  init_wheel_samples_ = 0;
+}
+
+PriorIntegrator::Unseen PriorIntegrator::unseen_at(double t) const {
+  if (unseen_history_.empty() || t >= unseen_history_.back().first) return unseen_;
+  // The last step at or before t (the oldest kept for an earlier t).
+  auto it = std::upper_bound(unseen_history_.begin(), unseen_history_.end(), t,
+                             [](double x, const auto& e) { return x < e.first; });
+  if (it == unseen_history_.begin()) return it->second;
+  return std::prev(it)->second;
 }
 
 Eigen::Quaterniond PriorIntegrator::robot_attitude() const {
@@ -96,7 +122,7 @@ Eigen::Vector3d PriorIntegrator::body_velocity_at(double t) {
       });
     return Eigen::Vector3d::Zero();
   }
-  if (t - velocity_->t > opt_.wheel_timeout) {
+  if (!velocity_fresh(t)) {
     stale_steps_++;
     warnings_->warn("wheel_stale", [&] {
       char buf[160];
@@ -110,7 +136,7 @@ Eigen::Vector3d PriorIntegrator::body_velocity_at(double t) {
 }
 
 Eigen::Vector3d PriorIntegrator::fresh_velocity(double t) const {
-  if (!velocity_ || t - velocity_->t > opt_.wheel_timeout) return Eigen::Vector3d::Zero();
+  if (!velocity_fresh(t)) return Eigen::Vector3d::Zero();
   return velocity_->linear;
 }
 
@@ -145,23 +171,27 @@ int PriorIntegrator::add_imu(const ImuSample& s) {
 }
 
 void PriorIntegrator::finish() {
-  wheel_gate_.flush([&](const BodyVelocity& v) { add_velocity(v); });
-  int added = 0;
-  imu_gate_.flush([&](const ImuSample& x) { add_imu_now(x, added); });
+  for (const auto& [stream, t] : {std::pair{"wheel", wheel_gate_.flush()}, std::pair{"imu", imu_gate_.flush()}})
+    if (t) {
+      char buf[200];
+      std::snprintf(buf, sizeof buf,
+                    "%s sample stamped %.6f s, the stream's last, dropped: it came after a jump of more than "
+                    "prior.max_time_jump and nothing followed to show it was no mis-stamp",
+                    stream, *t);
+      warnings_->warn(std::string(stream) + "_last_held", buf);
+    }
 }
 
 void PriorIntegrator::add_imu_now(const ImuSample& s, int& added) {
   if (!filter_.initialized()) {
     // (Non-finite samples never get here: they would poison the gravity mean.)
     if (!init_window_.empty() && !(s.t > init_window_.back().t)) {
-      if (init_window_.back().t - s.t > opt_.max_time_jump) {
+      if (init_window_.size() == 1 && init_window_.back().t - s.t > opt_.max_time_jump) {
         // Far before the window: the window began with a mis-stamped sample (the gate cannot judge the first
         // one). Start the window again from here rather than reject every sample that follows.
         warnings_->warn("imu_time_glitch", "IMU initialisation window restarted: its samples were stamped " +
                                                std::to_string(init_window_.back().t - s.t) + " s after this one");
-        init_window_.clear();
-        init_compensated_.clear();
-        wheels_moved_ = false;
+        clear_init_window();
       } else {
         warnings_->warn("imu_out_of_order", "IMU sample rejected during initialisation: not after the previous one");
         return;
@@ -171,15 +201,13 @@ void PriorIntegrator::add_imu_now(const ImuSample& s, int& added) {
     init_compensated_.push_back(compensated(s));  // with the wheel velocity known at this sample's time
     if (static_cast<int>(init_window_.size()) < std::max(1, opt_.madgwick.init_samples)) return;
     try {
-      stationary_start_ = filter_.initialize(init_compensated_, wheels_moved_);
+      stationary_start_ = filter_.initialize(init_compensated_, wheels_moved());
     } catch (const Error& e) {
       // A driver warming up (zero or garbage accelerations for its first messages) must not end the run: the
       // window is dropped and the next init_samples samples are tried. A sensor that never reads gravity keeps
       // the prior uninitialised, and this warning says why.
       warnings_->warn("imu_init_rejected", std::string(e.what()) + " (window dropped; trying the next samples)");
-      init_window_.clear();
-      init_compensated_.clear();
-      wheels_moved_ = false;
+      clear_init_window();
       return;
     }
     // The world frame's yaw is arbitrary without a magnetometer: anchor it to the robot's heading at the
@@ -191,8 +219,7 @@ void PriorIntegrator::add_imu_now(const ImuSample& s, int& added) {
     // is 0.2 s long by default).
     for (std::size_t i = 1; i < init_window_.size(); ++i) step(init_window_[i]);
     added += static_cast<int>(init_window_.size());
-    init_window_.clear();
-    init_compensated_.clear();
+    clear_init_window();
     return;
   }
   const std::size_t before = traj_.size();
@@ -211,13 +238,17 @@ void PriorIntegrator::step(const ImuSample& s) {
   // max_dt (an IMU gap) is cut into max_dt pieces along the attitude's geodesic, so that a turn through the
   // gap is not flattened into one straight chord.
   const Eigen::Vector3d v = body_velocity_at(s.t);
-  if (!velocity_fresh(s.t) || dt > opt_.madgwick.max_dt) blind_seconds_ += dt;
-  travelled_ += v.norm() * dt;
+  const double gap = std::max(0.0, dt - opt_.madgwick.max_dt);
+  unseen_.translation_blind_s += velocity_fresh(s.t) ? gap : dt;
+  unseen_.imu_gap_s += gap;
+  unseen_.travelled_m += v.norm() * dt;
   // (At most 1000 pieces: a wildly wrong stamp must not stall the loop; the gap is reported anyway.)
   const int pieces = static_cast<int>(std::clamp(std::ceil(dt / opt_.madgwick.max_dt - 1e-9), 1.0, 1000.0));
   for (int j = 0; j < pieces; ++j)
     position_ += (q_prev.slerp((j + 0.5) / pieces, q_now) * v) * (dt / pieces);
   traj_.push(s.t, Isometry3(Eigen::Translation3d(position_) * q_now));
+  unseen_history_.emplace_back(s.t, unseen_);
+  while (unseen_history_.size() > 1 && unseen_history_.front().first < s.t - 30.0) unseen_history_.pop_front();
 }
 
 }  // namespace wiln::prior

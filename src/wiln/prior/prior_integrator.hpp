@@ -6,7 +6,9 @@
 // lidar fixed on the robot through the extrinsics T_robot_imu and T_robot_lidar (p_robot = T · p_sensor).
 // Streams: wheel / body-velocity samples are held (zero-order) until the next one; an IMU sample uses the
 // newest one at or before its own time, so feed both streams in time order.
+#include <cmath>
 #include <cstdint>
+#include <deque>
 #include <memory>
 #include <optional>
 #include <vector>
@@ -63,16 +65,27 @@ class PriorIntegrator {
   bool stationary_start() const { return stationary_start_; }
   const IntegratorOptions& options() const { return opt_; }
   std::int64_t stale_wheel_steps() const { return stale_steps_; }
-  // Integrated seconds in which the prior could not see the motion: wheel odometry missing or stale (the
-  // position held) or an IMU gap longer than madgwick.max_dt (the attitude bridged). Cumulative; the
-  // localizer widens its jump bound by the blind time since its last accepted registration (a stalled driver
-  // or process lets the robot move unseen, and the first registration after it must be able to say so).
-  double blind_seconds() const { return blind_seconds_; }
-  // Distance the prior integrated (m, cumulative, from the wheel speeds it used): its error grows with it.
-  double travelled() const { return travelled_; }
+  // What the prior could not see, cumulative since the start (the localizer widens its jump bound by the part
+  // since its last accepted registration: a stalled driver or process lets the robot move unseen, and the first
+  // registration after it must be able to say so). At a time t: the value at the last integrated step at or
+  // before t (the newest for a later t; history of the last 30 s).
+  struct Unseen {
+    // Seconds in which translation went unseen: integrated with wheel odometry missing or stale (the position
+    // held), or beyond madgwick.max_dt in an IMU gap (the speed of its end held across it); each second once.
+    double translation_blind_s = 0;
+    double imu_gap_s = 0;    // beyond madgwick.max_dt in IMU gaps: the attitude bridged, the gyro not read
+    double travelled_m = 0;  // distance integrated from the wheel speeds: odometry slip grows with it
+    Unseen operator-(const Unseen& o) const {
+      return {translation_blind_s - o.translation_blind_s, imu_gap_s - o.imu_gap_s, travelled_m - o.travelled_m};
+    }
+  };
+  Unseen unseen_at(double t) const;
   // Whether a wheel / body-velocity sample at most wheel_timeout old exists at t (the odometry frame then
-  // translates with the robot; without one the prior holds its position).
-  bool velocity_fresh(double t) const { return velocity_ && t - velocity_->t <= opt_.wheel_timeout; }
+  // translates with the robot; without one the prior holds its position). A sample stamped more than
+  // wheel_timeout after t is no evidence for t either.
+  bool velocity_fresh(double t) const {
+    return velocity_ && std::abs(t - velocity_->t) <= opt_.wheel_timeout;
+  }
 
  private:
   void step(const ImuSample& s);
@@ -97,9 +110,15 @@ class PriorIntegrator {
   Eigen::Vector3d position_ = Eigen::Vector3d::Zero();
   bool stationary_start_ = false;
   std::int64_t stale_steps_ = 0;
-  double blind_seconds_ = 0, travelled_ = 0;
+  Unseen unseen_;
+  std::deque<std::pair<double, Unseen>> unseen_history_;  // (step time, cumulative), last 30 s
   std::optional<double> first_query_;  // time of the first pose integrated (before any wheel sample)
-  bool wheels_moved_ = false;  // a wheel sample during the initial IMU window said the robot moved
+  // Wheel samples while the attitude initialises: their mean says whether the robot moved (then the gyro mean
+  // is no bias). A mean, not any one sample: the encoders' noise alone reads ≈ 0.01 rad/s at rest.
+  double init_speed_sum_ = 0, init_yaw_rate_sum_ = 0;
+  int init_wheel_samples_ = 0;
+  bool wheels_moved() const;
+  void clear_init_window();
   TimeJumpGate<ImuSample> imu_gate_;
   TimeJumpGate<BodyVelocity> wheel_gate_;
 };

@@ -3,8 +3,10 @@
 // it, one sample stamped far in the future is accepted as the stream's newest, and every correct sample after it
 // is "out of order": the IMU prior stops for good, or the wheel speed of the bad sample is held for as long as
 // its stamp is ahead. A sample more than `max_jump` after the previous accepted one is therefore held back, and
-// the next sample decides: one stamped after it confirms a real gap (the held one passes, and the new one is
-// judged against it); one stamped before it shows it was a glitch, which is dropped (the caller warns).
+// the next sample decides: one that continues from it (later, within max_jump) confirms a real gap, and both
+// pass; any other shows it was a glitch, which is dropped (the caller warns), and the new one is judged like any
+// sample. (Two far-future stamps in a row are thus two glitches, and the stream goes on; the price is that an
+// isolated sample between two real gaps is dropped too.)
 #include <optional>
 
 namespace wiln::prior {
@@ -24,17 +26,16 @@ class TimeJumpGate {
   Verdict push(const Sample& s, std::optional<double> last, Pass&& pass) {
     Verdict v = Verdict::Pass;
     if (held_) {
-      if (s.t > held_->t) {  // the stream goes on after it: the jump was real (however far this one jumps again)
+      if (s.t > held_->t && s.t - held_->t <= max_jump_) {  // the stream goes on from it: the jump was real
         const Sample h = *held_;
         held_.reset();
         pass(h);
-        last = h.t;
-        v = Verdict::ConfirmedGap;
-      } else {  // the stream goes on from before it: its stamp was wrong
-        glitch_ = held_->t;
-        held_.reset();
-        v = Verdict::DroppedGlitch;
+        pass(s);
+        return Verdict::ConfirmedGap;
       }
+      glitch_ = held_->t;  // from before it, or jumping again: its stamp was wrong
+      held_.reset();
+      v = Verdict::DroppedGlitch;
     }
     if (last && s.t - *last > max_jump_) {
       held_ = s;
@@ -44,12 +45,13 @@ class TimeJumpGate {
     return v;
   }
 
-  // The end of the stream: a sample still held cannot be judged any more; it is passed on (a real last sample is
-  // kept, a glitch at the very end costs nothing).
-  template <class Pass>
-  void flush(Pass&& pass) {
-    if (held_) pass(*held_);
+  // The end of the stream: a sample still held cannot be judged any more. It is dropped (a real last sample after
+  // a gap costs one sample; a glitch passed on would be integrated over its whole jump). Returns its time.
+  std::optional<double> flush() {
+    std::optional<double> t;
+    if (held_) t = held_->t;
     held_.reset();
+    return t;
   }
 
   std::optional<double> held_time() const { return held_ ? std::optional<double>(held_->t) : std::nullopt; }

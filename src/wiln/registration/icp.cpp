@@ -211,8 +211,6 @@ IcpResult Icp::register_filtered(const PointCloud& reading, const Isometry3& pri
   // Reading normals (sensor frame) for the surface-normal outlier filter, computed once per reading.
   Eigen::Matrix3Xf reading_normals, reading_normals_c;
   Eigen::MatrixXf reading_valid;
-  const Eigen::MatrixXf* reference_valid =
-      ref.cloud().has(descriptor::kNormalValid) ? &ref.cloud().descriptor(descriptor::kNormalValid) : nullptr;
   if (normal_filter_) {
     if (!normals) throw Error("the surface normal outlier filter needs reference normals (point_to_plane)");
     PointCloud tmp(P);
@@ -235,7 +233,7 @@ IcpResult Icp::register_filtered(const PointCloud& reading, const Isometry3& pri
     std::size_t kept = outlier_filter_.compute(matches, weights);
     if (normal_filter_ && kept > 0) {
       reading_normals_c.noalias() = Tc.linear().cast<float>() * reading_normals;
-      normal_filter_->apply(matches, reading_normals_c, &reading_valid, *normals, reference_valid, weights);
+      normal_filter_->apply(matches, reading_normals_c, &reading_valid, *normals, valid, weights);
       kept = 0;
       for (float w : weights) kept += w > 0;
     }

@@ -28,6 +28,7 @@ Simulator::Simulator(const World& world, const SimConfig& config, std::uint64_t 
   const double k = 1.0 / (config.imu.rate_hz * config.physics_dt);
   if (std::abs(k - std::round(k)) > 1e-6 || k < 1)
     throw Error("sim: physics_dt must divide the IMU period (1 / imu.rate_hz)");
+  if (config.gnss.antenna.size() != 3) throw Error("sim: gnss.antenna must be three values (x y z in base_link, m)");
 }
 
 void Simulator::reset(double x, double y, double yaw) {

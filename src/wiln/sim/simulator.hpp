@@ -58,7 +58,8 @@ class Simulator {
 
   void reset(double x, double y, double yaw);
   // Moves the vehicle (at rest) to a new pose without resetting the clock: an operator repositioning the robot
-  // during an intervention. The IMU restarts its differences so the jump is not felt as an acceleration.
+  // during an intervention. The IMU's difference history is set to rest at the new pose, so the jump is not felt
+  // as an acceleration and the IMU keeps its rate and phase.
   void teleport(double x, double y, double yaw);
   StepOutput step(double dt, const Command& cmd);
 

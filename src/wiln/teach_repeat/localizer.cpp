@@ -30,6 +30,8 @@ LocalizationChecks read_localization_checks(config::Section s) {
   c.drift_per_metre = s.number("drift_per_metre", c.drift_per_metre, 0.0, 1.0);
   c.blind_speed = s.number("blind_speed", c.blind_speed, 0.0, 20.0);
   c.blind_yaw_rate = s.number("blind_yaw_rate", c.blind_yaw_rate, 0.0, 10.0);
+  c.max_widening_translation = s.number("max_widening_translation", c.max_widening_translation, 0.0, 100.0);
+  c.max_widening_rotation = s.number("max_widening_rotation", c.max_widening_rotation, 0.0, 3.2);
   s.finish();
   return c;
 }
@@ -47,13 +49,8 @@ double Localizer::prior_newest() const {
 
 void Localizer::initialize(const Isometry3& map_robot, double t) {
   map_odom_ = clean(map_robot * integrator_.trajectory().at(t).inverse());
-  anchor();
+  anchor(t);
   initialized_ = true;
-}
-
-void Localizer::anchor() {
-  blind_at_anchor_ = integrator_.blind_seconds();
-  travelled_at_anchor_ = integrator_.travelled();
 }
 
 Isometry3 Localizer::robot_pose(double t) const { return map_odom_ * integrator_.trajectory().at(t); }
@@ -80,6 +77,18 @@ SweepLocalization Localizer::localize(PointCloud& sweep, std::shared_ptr<const r
   out.map_lidar = out.prior_map_lidar;
   out.map_robot = out.prior_map_lidar * config_.prior.robot_to_lidar.inverse();
   out.has_pose = true;
+  {
+    const LocalizationChecks& c = config_.checks;
+    out.unseen = integrator_.unseen_at(out.t) - anchor_;
+    const auto& u = out.unseen;
+    out.bound_translation =
+        c.max_jump_translation +
+        std::min(c.max_widening_translation,
+                 c.drift_per_metre * std::max(0.0, u.travelled_m) +
+                     c.blind_speed * std::max(0.0, u.translation_blind_s));
+    out.bound_rotation =
+        c.max_jump_rotation + std::min(c.max_widening_rotation, c.blind_yaw_rate * std::max(0.0, u.imu_gap_s));
+  }
   if (!reference) {
     out.cause = "no reference map";
     return out;
@@ -101,20 +110,12 @@ SweepLocalization Localizer::localize(PointCloud& sweep, std::shared_ptr<const r
           << config_.checks.min_reading_points << "): too few to constrain the pose";
     } else if (out.icp.overlap < config_.checks.min_overlap) {
       why << "overlap " << out.icp.overlap << " below " << config_.checks.min_overlap;
-    } else {
-      const LocalizationChecks& c = config_.checks;
-      out.blind_seconds = std::max(0.0, integrator_.blind_seconds() - blind_at_anchor_);
-      out.travelled_m = std::max(0.0, integrator_.travelled() - travelled_at_anchor_);
-      const double bound_t =
-          c.max_jump_translation + c.drift_per_metre * out.travelled_m + c.blind_speed * out.blind_seconds;
-      const double bound_r = c.max_jump_rotation + c.blind_yaw_rate * out.blind_seconds;
-      if (out.jump_translation > bound_t || out.jump_rotation > bound_r) {
-        why << "jump of " << out.jump_translation << " m / " << out.jump_rotation << " rad between prior and ICP (bounds "
-            << bound_t << " m / " << bound_r << " rad";
-        why << " after " << out.travelled_m << " m";
-        if (out.blind_seconds > 0) why << ", the prior blind for " << out.blind_seconds << " s";
-        why << ")";
-      }
+    } else if (out.jump_translation > out.bound_translation || out.jump_rotation > out.bound_rotation) {
+      why << "jump of " << out.jump_translation << " m / " << out.jump_rotation << " rad between prior and ICP (bounds "
+          << out.bound_translation << " m / " << out.bound_rotation << " rad after " << out.unseen.travelled_m
+          << " m";
+      if (out.unseen.translation_blind_s > 0) why << ", the prior blind for " << out.unseen.translation_blind_s << " s";
+      why << ")";
     }
   }
   out.cause = why.str();
@@ -125,7 +126,7 @@ SweepLocalization Localizer::localize(PointCloud& sweep, std::shared_ptr<const r
   out.map_robot = out.map_lidar * config_.prior.robot_to_lidar.inverse();
   // New correction: the estimate at t replaces the prior's map pose at t.
   map_odom_ = clean(out.map_robot * integrator_.trajectory().at(out.t).inverse());
-  anchor();
+  anchor(out.t);
   return out;
 }
 

@@ -38,17 +38,21 @@ struct LocalizationChecks {
   double max_jump_translation = 0.5;  // m
   double max_jump_rotation = 0.1;     // rad (5.7°)
   // The prior's error grows while no registration is accepted, and a fixed bound then refuses every sweep after
-  // a long enough stretch for good (the prior never learns): the bound grows with it, so that the first good
-  // registration after the stretch is taken (the overlap check still applies, and a repeat has stopped the
-  // robot at the first failure anyway).
-  //  - drift_per_metre × the distance the prior integrated since then: odometry slip on snow (a teach driven on
-  //    through a blocked lidar, through an open field);
-  //  - blind_speed / blind_yaw_rate × the seconds the prior was blind since then (PriorIntegrator::
-  //    blind_seconds: wheel odometry stale, an IMU gap): a driver or the localizing process stalls and the robot
-  //    moves unseen. At most the platform's speed and turn rate (above Table 1's v_max 1.5 m/s, ω_m 1 rad/s).
+  // a long enough stretch for good (the prior never learns). The bound grows with what the prior could not see
+  // since the last accepted registration (PriorIntegrator::Unseen, at the sweep's time), so that the first good
+  // registration after the stretch can be taken; the overlap check still applies, and the growth is capped near
+  // ICP's basin (beyond it the robot needs an operator's pose anyway).
+  //  - translation: drift_per_metre × the metres the prior integrated (odometry slip on snow: a teach driven on
+  //    through a blocked lidar) + blind_speed × the seconds it could not see translation (wheel odometry stale,
+  //    an IMU gap: a driver or the localizing process stalled while the robot moved), at most
+  //    max_widening_translation;
+  //  - rotation: blind_yaw_rate × the seconds of IMU gaps only (with stale wheels the gyro still sees every
+  //    turn), at most max_widening_rotation.
   double drift_per_metre = 0.05;
-  double blind_speed = 2.0;     // m/s
-  double blind_yaw_rate = 1.0;  // rad/s
+  double blind_speed = 2.0;     // m/s: above Table 1's v_max (1.5 m/s)
+  double blind_yaw_rate = 1.0;  // rad/s: Table 1's ω_m
+  double max_widening_translation = 2.0;  // m
+  double max_widening_rotation = 0.5;     // rad
 };
 
 LocalizationChecks read_localization_checks(config::Section section);
@@ -68,9 +72,10 @@ struct SweepLocalization {
   Isometry3 map_robot = Isometry3::Identity();          // T_𝒢ℛ at t
   bool has_pose = false;  // false when deskew or the prior failed: the poses above are then not set (identity)
   double jump_translation = 0, jump_rotation = 0; // |prior⁻¹ · estimate|
-  // Since the last accepted registration (they widen the jump bound): seconds the prior was blind, metres it
-  // integrated.
-  double blind_seconds = 0, travelled_m = 0;
+  // What the prior could not see since the last accepted registration, at this sweep's time (it widens the
+  // jump bound); set whenever has_pose.
+  prior::PriorIntegrator::Unseen unseen;
+  double bound_translation = 0, bound_rotation = 0;  // the jump bounds this sweep was held to
   registration::IcpResult icp;
   prior::DeskewReport deskew;
   double deskew_ms = 0, icp_ms = 0;
@@ -106,15 +111,15 @@ class Localizer {
   const Isometry3& map_from_odometry() const { return map_odom_; }
 
  private:
-  void anchor();  // the prior's blind time and distance now: the jump bound's widening starts again from here
+  void anchor(double t) { anchor_ = integrator_.unseen_at(t); }  // the jump bound's widening starts again at t
   LocalizerConfig config_;
   prior::Warnings warnings_;
   prior::PriorIntegrator integrator_;
   prior::Deskewer deskewer_;
   registration::Icp icp_;
   Isometry3 map_odom_ = Isometry3::Identity();
-  // The integrator's blind_seconds() and travelled() at initialize() or the last accepted registration.
-  double blind_at_anchor_ = 0, travelled_at_anchor_ = 0;
+  // The integrator's Unseen at the time of initialize() or of the last accepted registration.
+  prior::PriorIntegrator::Unseen anchor_;
   bool initialized_ = false;
 };
 
