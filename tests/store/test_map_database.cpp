@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
+#include <optional>
 
 #include "store_fixtures.hpp"
 #include "test_support.hpp"
@@ -435,4 +437,37 @@ TEST(MapDatabase, ReadCellsMatchesReadCellAndNamesTheDamagedOne) {
   const MapDatabase db(file, MapDatabase::Access::ReadOnly);
   const std::string e = error_of([&] { db.read_cells("m", keys); });
   EXPECT_NE(e.find("map 'm' cell (8,-8,0): point count differs"), std::string::npos) << e;
+}
+
+// After a clean close the database file alone holds everything: a user copies maps.wiln to the robot without its
+// -wal file. With another connection still open (a viewer, a repeat reading beside a teach), SQLite leaves the
+// WAL to that one, and the file alone was empty; closing a writer now checkpoints into the file.
+TEST(MapDatabase, AfterACleanCloseTheFileAloneHoldsEveryMap) {
+  TempDir dir;
+  const auto file = dir / "maps.wiln";
+  const auto copy = dir / "copy.wiln";
+  for (const bool with_reader : {false, true}) {
+    SCOPED_TRACE(with_reader ? "a reader open while the writer closes" : "the writer alone");
+    std::filesystem::remove(file);
+    std::filesystem::remove(std::filesystem::path(file.string() + "-wal"));
+    std::filesystem::remove(copy);
+    std::optional<MapDatabase> reader;
+    {
+      MapDatabase db(file, MapDatabase::Access::ReadWrite);
+      db.create_map("A", meta());
+      for (int c = 0; c < 20; ++c) db.write_cell("A", CellKey{c, 0, 0}, make_cell(7, CellKey{c, 0, 0}, 1, 3000));
+      db.write_trajectory("A", "path", fixtures::make_trajectory(7, 400));
+      if (with_reader) reader.emplace(file, MapDatabase::Access::ReadOnly);
+    }
+    const std::filesystem::path wal(file.string() + "-wal");
+    if (!with_reader) {
+      EXPECT_FALSE(std::filesystem::exists(wal));  // the last connection closed: no WAL
+    }
+    std::filesystem::copy_file(file, copy);  // the file alone
+    reader.reset();
+    const MapDatabase db(copy, MapDatabase::Access::ReadOnly);
+    ASSERT_EQ(db.maps().size(), 1u);
+    EXPECT_EQ(db.cell_keys("A").size(), 20u);
+    EXPECT_EQ(db.read_trajectory("A", "path").size(), 400u);
+  }
 }

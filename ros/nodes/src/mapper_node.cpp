@@ -3,6 +3,7 @@
 // status out, and WILN's recording services. An ICP failure or any sensor problem is reported (diagnostics,
 // status) and the node goes on: only a bad parameter or configuration stops it, at start-up.
 #include <chrono>
+#include <cstdint>
 #include <cstdio>
 #include <deque>
 #include <memory>
@@ -413,11 +414,16 @@ class Mapper {
   // Diagnostics for a sweep that was not registered (idle, dropped): the simulator's lock-step waits for one
   // diagnostics message per sweep.
   void acknowledge(double stamp, const std::string& what) {
+    publish_registration_status(stamp, rosmsg::DiagnosticStatus::OK, what);
+  }
+
+  // One "wiln_mapper: registration" status on /diagnostics, stamped with the sweep's time.
+  void publish_registration_status(double stamp, std::uint8_t level, const std::string& what) {
     rosmsg::DiagnosticArray a;
     a.header.stamp = rosmsg::to_ros_time(std::max(stamp, 1e-6), "diagnostics");
     rosmsg::DiagnosticStatus st;
     st.name = "wiln_mapper: registration";
-    st.level = rosmsg::DiagnosticStatus::OK;
+    st.level = level;
     st.message = what;
     a.status.push_back(st);
     diag_pub_.publish(a);
@@ -430,14 +436,7 @@ class Mapper {
       ++errors_;
       last_cause_ = what;
       ROS_WARN_THROTTLE(1.0, "wiln_mapper: %s", what.c_str());
-      rosmsg::DiagnosticArray a;
-      a.header.stamp = rosmsg::to_ros_time(std::max(stamp, 1e-6), "diagnostics");
-      rosmsg::DiagnosticStatus st;
-      st.name = "wiln_mapper: registration";
-      st.level = rosmsg::DiagnosticStatus::ERROR;
-      st.message = what;
-      a.status.push_back(st);
-      diag_pub_.publish(a);
+      publish_registration_status(stamp, rosmsg::DiagnosticStatus::ERROR, what);
       publish_status();
     } catch (const std::exception& e) {
       ROS_ERROR("wiln_mapper: could not report '%s': %s", what.c_str(), e.what());

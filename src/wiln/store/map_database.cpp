@@ -289,6 +289,11 @@ MapDatabase::MapDatabase(const std::filesystem::path& file, Access access, const
 
 MapDatabase::~MapDatabase() {
   st_.reset();  // statements first: a connection with live statements does not close
+  // Everything committed into the database file itself: the last connection's close does that and deletes the
+  // WAL, but a reader still open (a viewer, a repeat running beside a teach) leaves it to that reader, which may
+  // never write, and the file alone (copied to a robot, opened read-only elsewhere) was then empty. PASSIVE never
+  // waits for readers; it copies what no reader still needs, which with idle readers is everything.
+  if (db_ && access_ == Access::ReadWrite) sqlite3_wal_checkpoint_v2(db_, nullptr, SQLITE_CHECKPOINT_PASSIVE, nullptr, nullptr);
   if (db_) sqlite3_close_v2(db_);
 }
 
