@@ -161,8 +161,21 @@ TEST(Odometry, AMessageStampedInTheFutureIsDroppedAndARealGapIsKept) {
   EXPECT_TRUE(early.filter().initialized());
   EXPECT_NEAR(early.trajectory().end_time(), 10.0, 1e-9);
   EXPECT_EQ(first.count("imu_time_glitch"), 1);
+  // The first three samples on another clock (+100 s), continuing from each other: the correct samples after
+  // them form a run, and the window starts again from them.
+  Warnings clock([](const std::string&) {});
+  PriorIntegrator other(IntegratorOptions{}, &clock);
+  for (int k = 0; k < 3; ++k) {
+    ImuSample g = imu[static_cast<std::size_t>(k)];
+    g.t += 100.0;
+    other.add_imu(g);
+  }
+  for (const auto& s : imu) other.add_imu(s);
+  EXPECT_TRUE(other.filter().initialized());
+  EXPECT_NEAR(other.trajectory().end_time(), 10.0, 1e-9);
+  EXPECT_EQ(clock.count("imu_time_glitch"), 1);
   // A sample stamped far in the past once the window holds good samples: rejected, the window kept (only a
-  // window of one sample, the mis-stamped first, is restarted).
+  // lone first sample, or a run of three, restarts it).
   Warnings later([](const std::string&) {});
   PriorIntegrator kept(IntegratorOptions{}, &later);
   for (std::size_t i = 0; i < imu.size(); ++i) {
@@ -188,12 +201,12 @@ TEST(Odometry, ASlowTurnAtStartIsNotTakenForAGyroBiasWhenTheWheelsSeeIt) {
   const PriorIntegrator with_wheels = run_prior(turning.imu_stream(2.0), w, IntegratorOptions{});
   EXPECT_FALSE(with_wheels.stationary_start());
   EXPECT_EQ(with_wheels.filter().gyro_bias().norm(), 0.0);
-  // At rest, the encoders' noise alone reads ±0.015 rad/s in single samples: their mean says "at rest", and the
-  // bias is estimated.
+  // At rest, noisy encoders read ±0.04 rad/s in single samples (above the 0.02 rad/s a mean must exceed): their
+  // mean says "at rest", and the bias is estimated.
   sim::Motion still;
   WheelData noisy;
   for (int k = 0; k <= 20; ++k) {
-    const double e = (k % 2 ? 1 : -1) * 0.0075;  // m/s per track: yaw rate ±0.015 rad/s on a 1 m track
+    const double e = (k % 2 ? 1 : -1) * 0.02;  // m/s per track: yaw rate ±0.04 rad/s on a 1 m track
     noisy.wheels.push_back(WheelSample{k * 0.1, -e, e});
   }
   EXPECT_TRUE(run_prior(still.imu_stream(2.0), noisy, IntegratorOptions{}).stationary_start());

@@ -28,8 +28,8 @@ void warn_jump(Warnings& w, const char* stream, JumpVerdict v, double held_t, do
   if (v != JumpVerdict::DroppedGlitch) return;
   char buf[240];
   std::snprintf(buf, sizeof buf,
-                "%s sample stamped %.6f s (%.3f s after the one before) dropped: the next sample continued from before "
-                "it, so its stamp was wrong (prior.max_time_jump)",
+                "%s sample stamped %.6f s (%.3f s after the one before) dropped: the next sample did not continue "
+                "from it (stamped before it, or jumping again), so its stamp was wrong (prior.max_time_jump)",
                 stream, held_t, held_t - last_t);
   w.warn(std::string(stream) + "_time_glitch", buf);
 }
@@ -186,9 +186,17 @@ void PriorIntegrator::add_imu_now(const ImuSample& s, int& added) {
   if (!filter_.initialized()) {
     // (Non-finite samples never get here: they would poison the gravity mean.)
     if (!init_window_.empty() && !(s.t > init_window_.back().t)) {
-      if (init_window_.size() == 1 && init_window_.back().t - s.t > opt_.max_time_jump) {
-        // Far before the window: the window began with a mis-stamped sample (the gate cannot judge the first
-        // one). Start the window again from here rather than reject every sample that follows.
+      // Far before the window: either the window began with mis-stamped samples (the gate cannot judge the first
+      // ones: a driver's first messages on another clock), or this one is a glitch. A run of such samples that
+      // continue from each other (three, or the first sample alone) says the window was wrong: it starts again
+      // from here rather than reject every sample that follows.
+      const bool far = init_window_.back().t - s.t > opt_.max_time_jump;
+      if (far) {
+        const bool continues = init_behind_run_ > 0 && s.t > init_behind_last_ && s.t - init_behind_last_ <= opt_.max_time_jump;
+        init_behind_run_ = continues ? init_behind_run_ + 1 : 1;
+        init_behind_last_ = s.t;
+      }
+      if (far && (init_window_.size() == 1 || init_behind_run_ >= 3)) {
         warnings_->warn("imu_time_glitch", "IMU initialisation window restarted: its samples were stamped " +
                                                std::to_string(init_window_.back().t - s.t) + " s after this one");
         clear_init_window();
@@ -197,6 +205,7 @@ void PriorIntegrator::add_imu_now(const ImuSample& s, int& added) {
         return;
       }
     }
+    init_behind_run_ = 0;
     init_window_.push_back(s);
     init_compensated_.push_back(compensated(s));  // with the wheel velocity known at this sample's time
     if (static_cast<int>(init_window_.size()) < std::max(1, opt_.madgwick.init_samples)) return;
@@ -248,7 +257,8 @@ void PriorIntegrator::step(const ImuSample& s) {
     position_ += (q_prev.slerp((j + 0.5) / pieces, q_now) * v) * (dt / pieces);
   traj_.push(s.t, Isometry3(Eigen::Translation3d(position_) * q_now));
   unseen_history_.emplace_back(s.t, unseen_);
-  while (unseen_history_.size() > 1 && unseen_history_.front().first < s.t - 30.0) unseen_history_.pop_front();
+  // Keep the entry at or before the horizon, so that any t within the last 30 s finds its own value.
+  while (unseen_history_.size() > 2 && unseen_history_[1].first <= s.t - 30.0) unseen_history_.pop_front();
 }
 
 }  // namespace wiln::prior

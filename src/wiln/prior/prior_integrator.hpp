@@ -40,8 +40,9 @@ struct IntegratorOptions {
   // teach drift within 6 m of the start without it).
   bool compensate_linear_acceleration = true;
   // s: an IMU or wheel sample stamped more than this after the previous one is held until the next sample
-  // shows whether it was a real gap (the next continues from it) or a mis-stamped message (the next continues
-  // from before it: dropped and warned). Without this, one message stamped in the future stops the stream.
+  // shows whether it was a real gap (the next continues from it, within this) or a mis-stamped message (dropped
+  // and warned). Without this, one message stamped in the future stops the stream. It must exceed the streams'
+  // sample intervals: a stream whose every interval is longer would have every sample dropped.
   double max_time_jump = 1.0;
 };
 
@@ -56,7 +57,8 @@ class PriorIntegrator {
   // One IMU sample. The first init_samples samples are buffered to initialise the attitude, then their
   // poses are emitted; afterwards each accepted sample appends one pose. Returns how many poses were added.
   int add_imu(const ImuSample& s);
-  // The end of the streams (offline): a sample the jump gates still hold (a last one after a long gap) is used.
+  // The end of the streams (offline): a sample the jump gates still hold (a last one after a jump, which nothing
+  // followed to confirm) is dropped and warned (`imu_last_held`, `wheel_last_held`).
   void finish();
 
   const TrajectoryBuffer& trajectory() const { return traj_; }
@@ -81,11 +83,9 @@ class PriorIntegrator {
   };
   Unseen unseen_at(double t) const;
   // Whether a wheel / body-velocity sample at most wheel_timeout old exists at t (the odometry frame then
-  // translates with the robot; without one the prior holds its position). A sample stamped more than
-  // wheel_timeout after t is no evidence for t either.
-  bool velocity_fresh(double t) const {
-    return velocity_ && std::abs(t - velocity_->t) <= opt_.wheel_timeout;
-  }
+  // translates with the robot; without one the prior holds its position). A sample newer than t counts (the IMU
+  // queue may lag behind the wheels' after a stall); a mis-stamped future one never gets here (the time-jump gate).
+  bool velocity_fresh(double t) const { return velocity_ && t - velocity_->t <= opt_.wheel_timeout; }
 
  private:
   void step(const ImuSample& s);
@@ -117,6 +117,9 @@ class PriorIntegrator {
   // is no bias). A mean, not any one sample: the encoders' noise alone reads ≈ 0.01 rad/s at rest.
   double init_speed_sum_ = 0, init_yaw_rate_sum_ = 0;
   int init_wheel_samples_ = 0;
+  // Samples in a row stamped far (> max_time_jump) before the initialisation window, continuing from each other.
+  int init_behind_run_ = 0;
+  double init_behind_last_ = 0;
   bool wheels_moved() const;
   void clear_init_window();
   TimeJumpGate<ImuSample> imu_gate_;

@@ -6,7 +6,8 @@
 // the next sample decides: one that continues from it (later, within max_jump) confirms a real gap, and both
 // pass; any other shows it was a glitch, which is dropped (the caller warns), and the new one is judged like any
 // sample. (Two far-future stamps in a row are thus two glitches, and the stream goes on; the price is that an
-// isolated sample between two real gaps is dropped too.)
+// isolated sample between two real gaps is dropped too, and a stream whose every interval exceeds max_jump loses
+// every sample: max_jump must exceed the stream's period.)
 #include <optional>
 
 namespace wiln::prior {
