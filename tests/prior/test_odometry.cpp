@@ -150,30 +150,23 @@ TEST(Odometry, AMessageStampedInTheFutureIsDroppedAndARealGapIsKept) {
   last.finish();
   EXPECT_NEAR(last.trajectory().end_time(), 10.0, 1e-9);
   EXPECT_EQ(pair.count("imu_last_held"), 1);
-  // A glitch as the very first sample (nothing to judge it against): the initialisation window restarts from
-  // the samples that follow instead of rejecting them all.
-  Warnings first([](const std::string&) {});
-  PriorIntegrator early(IntegratorOptions{}, &first);
-  ImuSample g = imu.front();
-  g.t += 100.0;
-  early.add_imu(g);
-  for (const auto& s : imu) early.add_imu(s);
-  EXPECT_TRUE(early.filter().initialized());
-  EXPECT_NEAR(early.trajectory().end_time(), 10.0, 1e-9);
-  EXPECT_EQ(first.count("imu_time_glitch"), 1);
-  // The first three samples on another clock (+100 s), continuing from each other: the correct samples after
-  // them form a run, and the window starts again from them.
-  Warnings clock([](const std::string&) {});
-  PriorIntegrator other(IntegratorOptions{}, &clock);
-  for (int k = 0; k < 3; ++k) {
-    ImuSample g = imu[static_cast<std::size_t>(k)];
-    g.t += 100.0;
-    other.add_imu(g);
+  // The first samples on another clock (+100 s), before the initialisation window is full: one alone (nothing
+  // to judge it against), or three continuing from each other (the correct samples after them form a run). The
+  // window starts again from the correct samples instead of rejecting them all.
+  for (const std::size_t ahead : {std::size_t{1}, std::size_t{3}}) {
+    SCOPED_TRACE(std::to_string(ahead) + " mis-stamped first sample(s)");
+    Warnings first([](const std::string&) {});
+    PriorIntegrator early(IntegratorOptions{}, &first);
+    for (std::size_t k = 0; k < ahead; ++k) {
+      ImuSample g = imu[k];
+      g.t += 100.0;
+      early.add_imu(g);
+    }
+    for (const auto& s : imu) early.add_imu(s);
+    EXPECT_TRUE(early.filter().initialized());
+    EXPECT_NEAR(early.trajectory().end_time(), 10.0, 1e-9);
+    EXPECT_EQ(first.count("imu_time_glitch"), 1);
   }
-  for (const auto& s : imu) other.add_imu(s);
-  EXPECT_TRUE(other.filter().initialized());
-  EXPECT_NEAR(other.trajectory().end_time(), 10.0, 1e-9);
-  EXPECT_EQ(clock.count("imu_time_glitch"), 1);
   // A sample stamped far in the past once the window holds good samples: rejected, the window kept (only a
   // lone first sample, or a run of three, restarts it).
   Warnings later([](const std::string&) {});

@@ -48,6 +48,23 @@ PointCloud corner_map() {
   return map;
 }
 
+// The corner as the lidar sees it from `lidar_pose` (map frame), stamped.
+PointCloud seen_from(const PointCloud& map, const Isometry3& lidar_pose, double stamp) {
+  PointCloud sweep = map;
+  sweep.points() = (lidar_pose.inverse().cast<float>() * sweep.points().colwise().homogeneous()).eval();
+  sweep.stamp = stamp;
+  return sweep;
+}
+
+// Localizer settings of the jump tests: no reading filters (the sweep is not around a robot body), and a jump
+// bound (0.1 m; 0.5 by default) below their 0.3 m offset, so that ICP's basin on this small corner is not the test.
+teach_repeat::LocalizerConfig jump_test_config() {
+  teach_repeat::PipelineConfig pipeline;
+  pipeline.localizer.icp.reading_filters.clear();
+  pipeline.localizer.checks.max_jump_translation = 0.1;
+  return pipeline.localizer;
+}
+
 }  // namespace
 
 TEST(Localizer, ASweepThePriorCannotPlaceHasNoPose) {
@@ -112,12 +129,9 @@ TEST(Localizer, AJumpAfterThePriorWasBlindIsAcceptedWithinWhatTheRobotCouldMove)
   for (const int run : {0, 1, 2}) {
     const bool stall = run > 0, capped = run == 2;
     SCOPED_TRACE(capped ? "after a 2 s stall, widening capped at 0.1 m" : stall ? "after a 2 s stall" : "prior live");
-    teach_repeat::PipelineConfig pipeline;
-    pipeline.localizer.icp.reading_filters.clear();
-    // A bound below the offset (0.1 m; 0.5 by default), so that ICP's basin on this small corner is not the test.
-    pipeline.localizer.checks.max_jump_translation = 0.1;
-    if (capped) pipeline.localizer.checks.max_widening_translation = 0.1;  // 0.2 m in all: still below 0.3 m
-    teach_repeat::Localizer loc(pipeline.localizer);
+    teach_repeat::LocalizerConfig config = jump_test_config();
+    if (capped) config.checks.max_widening_translation = 0.1;  // 0.2 m in all: still below 0.3 m
+    teach_repeat::Localizer loc(config);
     auto feed = [&](int from, int to) {
       for (int i = from; i <= to; ++i) {
         prior::ImuSample s;
@@ -133,9 +147,7 @@ TEST(Localizer, AJumpAfterThePriorWasBlindIsAcceptedWithinWhatTheRobotCouldMove)
     feed(301, 350);
     // The robot is 0.3 m further on (x) than the prior says: the lidar sees the map from there.
     const Isometry3 truth = Eigen::Translation3d(0.3, 0, 0) * loc.lidar_pose(0.5);
-    PointCloud sweep = map;
-    sweep.points() = (truth.inverse().cast<float>() * sweep.points().colwise().homogeneous()).eval();
-    sweep.stamp = 3.4;
+    PointCloud sweep = seen_from(map, truth, 3.4);
     const auto out = loc.localize(sweep, reference);
     ASSERT_TRUE(out.icp.usable()) << out.icp.message;
     EXPECT_NEAR(out.jump_translation, 0.3, 0.03);
@@ -153,9 +165,7 @@ TEST(Localizer, AJumpAfterThePriorWasBlindIsAcceptedWithinWhatTheRobotCouldMove)
       EXPECT_TRUE(out.accepted) << out.cause;
       EXPECT_NEAR(out.map_robot.translation().x(), 0.3, 0.03);
       // Anchored again: the blind time is spent, the next sweep from the same place has no jump left.
-      PointCloud again = map;
-      again.points() = sweep.points();
-      again.stamp = 3.45;
+      PointCloud again = seen_from(map, truth, 3.45);
       const auto next = loc.localize(again, reference);
       EXPECT_TRUE(next.accepted) << next.cause;
       EXPECT_LT(next.unseen.translation_blind_s, 1e-9);
@@ -178,11 +188,9 @@ TEST(Localizer, AJumpAfterALongStretchWithoutRegistrationIsAcceptedWithinTheOdom
       std::make_shared<const registration::Reference>(map, registration::ReferenceOptions{}, true);
   for (const double drift : {0.05, 0.0}) {
     SCOPED_TRACE("drift_per_metre " + std::to_string(drift));
-    teach_repeat::PipelineConfig pipeline;
-    pipeline.localizer.icp.reading_filters.clear();
-    pipeline.localizer.checks.max_jump_translation = 0.1;  // below the 0.3 m offset, as above
-    pipeline.localizer.checks.drift_per_metre = drift;
-    teach_repeat::Localizer loc(pipeline.localizer);
+    teach_repeat::LocalizerConfig config = jump_test_config();
+    config.checks.drift_per_metre = drift;
+    teach_repeat::Localizer loc(config);
     for (int i = 0; i <= 2100; ++i) {  // 1 s at rest, then backwards at 1 m/s, away from the corner, for 20 s
       prior::ImuSample s;
       s.t = 0.01 * i;
@@ -196,9 +204,7 @@ TEST(Localizer, AJumpAfterALongStretchWithoutRegistrationIsAcceptedWithinTheOdom
     const Isometry3 prior = loc.lidar_pose(t);
     ASSERT_NEAR(prior.translation().x() - loc.lidar_pose(0.5).translation().x(), -19.8, 0.05);
     const Isometry3 truth = Eigen::Translation3d(0.3, 0, 0) * prior;
-    PointCloud sweep = map;
-    sweep.points() = (truth.inverse().cast<float>() * sweep.points().colwise().homogeneous()).eval();
-    sweep.stamp = t;
+    PointCloud sweep = seen_from(map, truth, t);
     const auto out = loc.localize(sweep, reference);
     ASSERT_TRUE(out.icp.usable()) << out.icp.message;
     EXPECT_NEAR(out.jump_translation, 0.3, 0.03);
