@@ -113,6 +113,8 @@ mapping:                           # §3.3–3.4: the map 𝒢𝒬 (docs/mapping
                                    # filter and the voxel manager's window use it too
   buffer_cells: 2                  # cells kept on each side of the sensor range (§3.3, Fig. 4)
   rewindow_cells: 2                # a window bound follows the sensor once it moved this many cells (hysteresis)
+  background_update: true          # teach: a sweep's map update runs while the next sweep registers (false: before
+                                   # the sweep's pose is returned; docs/mapping.md "Map updates off the pose path")
   surface_normals:                 # post filter 1 (ALGORITHMS.md §2)
     knn: 15                        # n_n (Table 1), the point itself included
     min_planarity_ratio: 1.0e-4    # middle/largest eigenvalue below this: degenerate (flagged, never NaN)

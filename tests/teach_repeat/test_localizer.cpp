@@ -178,6 +178,42 @@ TEST(Localizer, AJumpAfterThePriorWasBlindIsAcceptedWithinWhatTheRobotCouldMove)
   }
 }
 
+// A replay cannot put a recorded robot back: after an intervention it gives the pipeline its own dead-reckoned
+// pose again. That pose is no better than the prior, so the widening since the last accepted registration must
+// survive it (a 0.3 m jump after a 2 s stall, bound 0.1 m without widening); an operator's pose starts it again.
+TEST(Localizer, ADeadReckonedPoseGivenAgainKeepsTheWidenedJumpBound) {
+  const PointCloud map = corner_map();
+  const auto reference =
+      std::make_shared<const registration::Reference>(map, registration::ReferenceOptions{}, true);
+  for (const bool dead_reckoned : {true, false}) {
+    SCOPED_TRACE(dead_reckoned ? "dead-reckoned pose" : "operator's pose");
+    teach_repeat::Localizer loc(jump_test_config());
+    for (int i = 0; i <= 350; ++i) {
+      if (i > 100 && i <= 300) continue;  // the 2 s stall
+      prior::ImuSample s;
+      s.t = 0.01 * i;
+      s.accel = Eigen::Vector3d(0, 0, 9.81);
+      if (i % 10 == 0) loc.add_wheels(prior::WheelSample{s.t, 0.0, 0.0});
+      loc.add_imu(s);
+    }
+    loc.initialize(Isometry3::Identity(), 0.5);
+    loc.initialize(loc.robot_pose(3.4), 3.4, dead_reckoned);  // the same pose, given again after the stall
+    const Isometry3 truth = Eigen::Translation3d(0.3, 0, 0) * loc.lidar_pose(3.4);
+    PointCloud sweep = seen_from(map, truth, 3.4);
+    const auto out = loc.localize(sweep, reference);
+    ASSERT_TRUE(out.icp.usable()) << out.icp.message;
+    EXPECT_NEAR(out.jump_translation, 0.3, 0.03);
+    if (dead_reckoned) {
+      EXPECT_GE(out.unseen.translation_blind_s, 2.0);
+      EXPECT_TRUE(out.accepted) << out.cause;
+    } else {
+      EXPECT_LT(out.unseen.translation_blind_s, 1e-9);
+      EXPECT_NEAR(out.bound_translation, 0.1, 1e-9);
+      EXPECT_FALSE(out.accepted);
+    }
+  }
+}
+
 // A teach driven on through 20 m of rejected sweeps (a blocked lidar): the wheels slipped, the prior is 0.3 m
 // off when the lidar sees again. The bound grows with the distance the prior integrated since the last accepted
 // registration (drift_per_metre), so that first good registration is taken; with a bound that does not grow

@@ -1,8 +1,8 @@
 // wiln_path_follower: the orthogonal-exponential controller (report §3.5, src/wiln/control) as a ROS 1 node
 // (docs/ros.md). It follows the reference path the mapper publishes (reference_path, latched) from the pose
 // the mapper publishes at the prior's rate (pose), and stops the robot — zero cmd_vel — when the localization
-// goes stale (no accepted icp_odom for ~localization_timeout), on cancel_trajectory, at the goal, and on the
-// controller's own safety stops.
+// goes stale (no accepted icp_odom for ~localization_timeout, no pose, or poses older than max_pose_age), on
+// cancel_trajectory, at the goal, and on the controller's own safety stops.
 #include <algorithm>
 #include <cstdio>
 #include <memory>
@@ -23,6 +23,7 @@ constexpr const char* kNode = "wiln_path_follower";
 struct Settings {
   std::string config, map_frame;
   double localization_timeout = 0.5;
+  double max_pose_age = 0.5;  // s behind the node's clock; 0: not checked (poses stamped on another clock)
   double driven_path_spacing = 0.1;
 };
 
@@ -89,7 +90,20 @@ class Follower {
   void on_icp(const boost::shared_ptr<const rosmsg::Odometry>& m) { last_icp_ = rosmsg::seconds(m->header.stamp); }
 
   void on_pose(const boost::shared_ptr<const rosmsg::Odometry>& m) {
-    last_pose_received_ = ros::Time::now();
+    const ros::Time now = ros::Time::now();
+    // A backlog (the mapper resuming after a stall, a congested link) delivers poses of where the robot was:
+    // steering on them is steering blind. They do not count as poses for the watchdog either.
+    const double age = (now - m->header.stamp).toSec();
+    if (s_.max_pose_age > 0 && age > s_.max_pose_age) {
+      if (!playing_) return;
+      publish_cmd(0, 0);
+      char b[200];
+      std::snprintf(b, sizeof b, "STOPPED: the poses from the mapper are more than %.2f s old (a backlog; or their "
+                    "stamps are on another clock: max_pose_age 0 turns this check off)", s_.max_pose_age);
+      set_state(b);
+      return;
+    }
+    last_pose_received_ = now;
     if (!playing_ || !controller_) return;
     const double t = rosmsg::seconds(m->header.stamp);
     const Isometry3 pose = rosmsg::pose_of(m->pose.pose);
@@ -213,6 +227,7 @@ int main(int argc, char** argv) {
         s.config = p.get_string("config", default_config_path());
         s.map_frame = p.get_string("map_frame", "map");
         s.localization_timeout = p.get_double("localization_timeout", 0.5, 0.01, 60.0);
+        s.max_pose_age = p.get_double("max_pose_age", 0.5, 0.0, 60.0);
         s.driven_path_spacing = p.get_double("driven_path_spacing", 0.1, 0.0, 100.0);
         return s.config;
       },

@@ -173,10 +173,12 @@ struct Replay::State {
       off_path = false;
   }
 
+  // Its own estimate, not an operator's: the jump bound keeps the widening the prior has accumulated since the
+  // last accepted registration (Localizer::initialize's dead_reckoned).
   void regive_pose(double t, double s, const teach_repeat::SweepRecord& rec) {
     const auto pose = repeat->robot_pose(t);
-    if (pose) repeat->give_pose(*pose, t, s);
-    else if (rec.localization.has_pose) repeat->give_pose(rec.localization.map_robot, t, s);
+    if (pose) repeat->give_pose(*pose, t, s, /*dead_reckoned=*/true);
+    else if (rec.localization.has_pose) repeat->give_pose(rec.localization.map_robot, t, s, /*dead_reckoned=*/true);
   }
 };
 

@@ -31,6 +31,7 @@ MappingConfig read_mapping_config(config::Section s) {
   c.sensor_range = s.number("sensor_range", 80.0, 0.1, 1e4);
   c.buffer_cells = s.integer("buffer_cells", 2, 0, 100);
   c.rewindow_cells = s.integer("rewindow_cells", 2, 1, 100);
+  c.background_update = s.flag("background_update", true);
   // A window bound lags the sensor by up to rewindow_cells − 1 cells: the buffer must cover that lag, or points
   // land in stored cells that are not loaded (ALGORITHMS.md §5 uses 2 and 2).
   if (c.buffer_cells < c.rewindow_cells - 1)

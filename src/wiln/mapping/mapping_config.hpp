@@ -81,6 +81,9 @@ struct MappingConfig {
   UpdateCondition update_condition = UpdateCondition::EveryScan;
   double update_value = 0.0;            // m, s or overlap ratio, by condition
   ReferenceSnapshotOptions reference;
+  // Teach: the map update of a sweep runs on a worker while the next sweep registers (MapUpdateWorker); false:
+  // inside that sweep's processing, before its pose is returned.
+  bool background_update = true;
   // Filters applied to every scan before it enters the map, in the sensor frame: the robot-body boxes. Points
   // beyond sensor_range are never inserted (the radius filter is implied). When the YAML has no
   // `input_filters`, these are Table 1's b_1 and b_2 and `input_filters_given` is false (see

@@ -47,9 +47,9 @@ double Localizer::prior_newest() const {
   return integrator_.trajectory().end_time();
 }
 
-void Localizer::initialize(const Isometry3& map_robot, double t) {
+void Localizer::initialize(const Isometry3& map_robot, double t, bool dead_reckoned) {
   map_odom_ = clean(map_robot * integrator_.trajectory().at(t).inverse());
-  anchor(t);
+  if (!initialized_ || !dead_reckoned) anchor(t);
   initialized_ = true;
 }
 

@@ -94,7 +94,10 @@ class Localizer {
   double prior_newest() const;
 
   // Sets the map pose of the robot at time t (teach: identity at the start; repeat: the operator-given pose).
-  void initialize(const Isometry3& map_robot, double t);
+  // `dead_reckoned`: the pose is the prior's own estimate, not an independent one (a recorded robot cannot be put
+  // back: the replay gives it its own pose again), so what the prior could not see since the last accepted
+  // registration keeps widening the jump bound; otherwise the widening starts again at t.
+  void initialize(const Isometry3& map_robot, double t, bool dead_reckoned = false);
   bool initialized() const { return initialized_; }
 
   // T_𝒢ℛ at t through the newest prior (throws wiln::Error if the prior does not cover t).

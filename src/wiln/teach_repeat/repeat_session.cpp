@@ -86,11 +86,12 @@ std::optional<Isometry3> RepeatSession::robot_pose(double t) const {
   return s_->localizer.robot_pose(t);
 }
 
-void RepeatSession::give_pose(const Isometry3& map_robot, double t, std::optional<double> path_s) {
+void RepeatSession::give_pose(const Isometry3& map_robot, double t, std::optional<double> path_s,
+                              bool dead_reckoned) {
   auto& s = *s_;
   if (at_goal(s.state)) throw Error(std::string("repeat: the path is done (") + to_string(s.state) + ")");
   if (path_s && !std::isfinite(*path_s)) throw Error("repeat: the given arc length along the path is not finite");
-  s.localizer.initialize(map_robot, t);
+  s.localizer.initialize(map_robot, t, dead_reckoned);
   s.controller.reset(path_s);  // near path_s, or globally from the given pose
   s.state = RepeatState::Initializing;
   s.good_in_row = 0;

@@ -56,8 +56,8 @@ class RepeatSession {
   // The operator's pose of the robot in the map at t (the report's markers); starts Initializing. `path_s`:
   // where along the path the robot stands (after a reposition: where it stopped), so that the controller
   // projects near it; without it, the projection is global (the earliest pass of the path near the pose: on a
-  // round trip whose legs overlap that is the first leg).
-  void give_pose(const Isometry3& map_robot, double t, std::optional<double> path_s = {});
+  // round trip whose legs overlap that is the first leg). `dead_reckoned`: Localizer::initialize's.
+  void give_pose(const Isometry3& map_robot, double t, std::optional<double> path_s = {}, bool dead_reckoned = false);
   SweepRecord process_sweep(PointCloud sweep);
   // The command for time t (zero unless Following). Also applies the controller's stops.
   control::ControlOutput command(double t);

@@ -9,9 +9,13 @@ namespace wiln::teach_repeat {
 
 struct SweepRecord {
   SweepLocalization localization;
-  double map_update_ms = 0;     // teach: insertion + normals + dynamic filter (0 in repeat)
+  // Teach: a map update's wall time (insertion + normals + dynamic filter): this sweep's, or with
+  // mapping.background_update the latest one that completed since the previous record (normally the previous
+  // sweep's); 0 when none did, and in repeat.
+  double map_update_ms = 0;
+  double map_wait_ms = 0;       // teach: handing the sweep to the map (waiting for the map's previous job)
   double reference_ms = 0;      // getting the local map's ICP reference (hot-path share of the voxel manager)
-  double processing_ms = 0;     // the whole sweep: deskew + ICP + map update, wall clock
+  double processing_ms = 0;     // the whole call, wall clock: deskew + ICP (+ the map update unless in the background)
   std::int64_t local_map_points = 0;
   std::int64_t loaded_cells = 0;
 };

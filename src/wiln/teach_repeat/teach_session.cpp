@@ -7,6 +7,7 @@
 #include "wiln/control/reference_path_recorder.hpp"
 #include "wiln/core/error.hpp"
 #include "wiln/mapping/database_cell_storage.hpp"
+#include "wiln/mapping/map_update_worker.hpp"
 #include "wiln/mapping/mapper.hpp"
 #include "wiln/prior/trajectory_buffer.hpp"
 
@@ -28,8 +29,10 @@ struct TeachSession::State {
   std::string name;        // the name it is taught under (final_name, or its staging name when replacing one)
   Localizer localizer;
   mapping::Mapper mapper;
+  mapping::MapUpdateWorker map_jobs;  // every mapper call but reference() goes through it (after mapper: joins first)
   control::ReferencePathRecorder recorder;
-  std::int64_t sweeps = 0, rejected = 0, map_updates = 0;
+  std::int64_t sweeps = 0, rejected = 0;
+  std::int64_t reported_updates = 0;  // map updates whose time a SweepRecord already carries
   bool finished = false;
   ReferenceTrajectory finished_path;  // what finish() decided, kept in case writing it fails
   // The path is recorded at the prior's rate (100 Hz), not once per sweep (12 cm apart at 1.25 m/s): d_ref =
@@ -72,6 +75,7 @@ struct TeachSession::State {
         name(db.name_to_build(n, replace)),
         localizer(c.localizer),
         mapper(c.mapping, create(db, file, name, meta, name != final_name, c.store), mapping::MapMode::Teach),
+        map_jobs(mapper, c.mapping.background_update),
         recorder(c.recorder) {}
 
   // A replacement is taught under MapDatabase::staging_name() and takes the old map's place only when finished:
@@ -104,6 +108,7 @@ TeachSession::~TeachSession() {
     } catch (...) {
     }
   };
+  attempt([&] { s_->map_jobs.drain(); });  // (every queued job has run when it returns or throws)
   attempt([&] { s_->mapper.flush(); });
   attempt([&] { s_->save_path(s_->finished_path.empty() ? s_->recorder.committed() : s_->finished_path); });
   attempt([&] {
@@ -131,11 +136,16 @@ SweepRecord TeachSession::process_sweep(PointCloud sweep) {
   if (s.finished) throw Error("teach: process_sweep() after finish()");
   SweepRecord rec;
   const auto t0 = std::chrono::steady_clock::now();
-  const bool first = s.map_updates == 0;
+  // Until a scan founded the map there is nothing to register against: wait for the founding update.
+  if (s.map_jobs.status().admitted == 0) s.map_jobs.drain();
+  const bool first = s.map_jobs.status().admitted == 0;
   std::shared_ptr<const registration::Reference> reference;
   if (!first) {
     reference = s.mapper.reference();
-    if (!reference) reference = s.mapper.reference(0);  // the first snapshot: wait for it once
+    if (!reference) {  // the first snapshot (or an empty neighbourhood): wait for an up-to-date one
+      s.map_jobs.drain();
+      reference = s.mapper.reference(0);
+    }
   }
   const auto t1 = std::chrono::steady_clock::now();
   rec.reference_ms = ms_between(t0, t1);
@@ -147,21 +157,27 @@ SweepRecord TeachSession::process_sweep(PointCloud sweep) {
     loc.accepted = true;
     loc.cause.clear();
   }
+  // The map jobs run in order behind the registration (in the background unless mapping.background_update is
+  // false); a job's failure surfaces here, from the call after it.
+  const auto t2 = std::chrono::steady_clock::now();
   if (loc.accepted) {
-    const auto t2 = std::chrono::steady_clock::now();
-    const auto stats = s.mapper.update(sweep, loc.map_lidar, first ? std::optional<double>() : loc.icp.overlap);
-    rec.map_update_ms = ms_between(t2, std::chrono::steady_clock::now());
-    if (stats.updated) ++s.map_updates;
+    s.map_jobs.update(std::move(sweep), loc.map_lidar, first ? std::optional<double>() : loc.icp.overlap);
   } else {
     ++s.rejected;
-    if (loc.has_pose) s.mapper.localize(loc.map_lidar);  // keep the window following the prior
+    if (loc.has_pose) s.map_jobs.localize(loc.map_lidar, loc.t);  // keep the window following the prior
   }
+  rec.map_wait_ms = ms_between(t2, std::chrono::steady_clock::now());
   // The reference path continues through rejected sweeps (on the prior): the robot did drive there.
   if (loc.t > s.recorded_until) s.record_until(loc.t);
-  rec.local_map_points = s.mapper.local_points();
-  rec.loaded_cells = static_cast<std::int64_t>(s.mapper.loaded_cells());
+  const auto status = s.map_jobs.status();
+  if (status.updates > s.reported_updates) {  // (in the background: normally the previous sweep's update)
+    s.reported_updates = status.updates;
+    rec.map_update_ms = status.last_update.total_ms;
+  }
+  rec.local_map_points = status.map_points;
+  rec.loaded_cells = status.loaded_cells;
   if (s.sweeps % kCheckpointSweeps == 0) {
-    s.mapper.checkpoint();
+    s.map_jobs.checkpoint();
     s.save_path(s.recorder.committed());
   }
   rec.processing_ms = ms_between(t0, std::chrono::steady_clock::now());
@@ -171,6 +187,7 @@ SweepRecord TeachSession::process_sweep(PointCloud sweep) {
 ReferenceTrajectory TeachSession::finish(const ExtraTrajectories& extra) {
   auto& s = *s_;
   if (s.finished) throw Error("teach: finish() called twice");
+  s.map_jobs.drain();
   s.mapper.flush();
   s.finished_path = s.recorder.finish();  // (the recorder is empty now: the destructor saves this copy)
   const ReferenceTrajectory& path = s.finished_path;

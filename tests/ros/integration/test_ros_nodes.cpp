@@ -131,7 +131,7 @@ class Processes {
 struct Observed {
   std::mutex m;
   std::string status, sim_state, follower_state;
-  std::vector<std::string> statuses;
+  std::vector<std::string> statuses, follower_states;
   enum Phase { None, Teach, Repeat };
   Phase phase = None;
   std::vector<Eigen::Vector2d> teach, repeat;
@@ -239,18 +239,20 @@ TEST(RosNodes, TeachThroughServicesThenRepeatAgainstGroundTruth) {
 
   ros::NodeHandle nh;
   Observed obs;
-  auto on_string = [&](std::string Observed::*field, bool keep) {
+  using History = std::vector<std::string> Observed::*;
+  auto on_string = [&](std::string Observed::*field, History history) {
     return boost::function<void(const boost::shared_ptr<const wiln::rosmsg::String>&)>(
-        [&obs, field, keep](const boost::shared_ptr<const wiln::rosmsg::String>& m) {
+        [&obs, field, history](const boost::shared_ptr<const wiln::rosmsg::String>& m) {
           std::lock_guard<std::mutex> lock(obs.m);
           obs.*field = m->data;
-          if (keep) obs.statuses.push_back(m->data);
+          if (history) (obs.*history).push_back(m->data);
         });
   };
-  auto status_sub = nh.subscribe<wiln::rosmsg::String>("/status", 20, on_string(&Observed::status, true));
-  auto sim_sub = nh.subscribe<wiln::rosmsg::String>("/wiln_sim/state", 20, on_string(&Observed::sim_state, false));
-  auto follower_sub =
-      nh.subscribe<wiln::rosmsg::String>("/path_follower_state", 20, on_string(&Observed::follower_state, false));
+  auto status_sub =
+      nh.subscribe<wiln::rosmsg::String>("/status", 20, on_string(&Observed::status, &Observed::statuses));
+  auto sim_sub = nh.subscribe<wiln::rosmsg::String>("/wiln_sim/state", 20, on_string(&Observed::sim_state, nullptr));
+  auto follower_sub = nh.subscribe<wiln::rosmsg::String>(
+      "/path_follower_state", 20, on_string(&Observed::follower_state, &Observed::follower_states));
   auto truth_sub = nh.subscribe<wiln::rosmsg::Odometry>(
       "/ground_truth/odom", 500,
       boost::function<void(const boost::shared_ptr<const wiln::rosmsg::Odometry>&)>(
@@ -433,8 +435,22 @@ TEST(RosNodes, TeachThroughServicesThenRepeatAgainstGroundTruth) {
         std::lock_guard<std::mutex> lock(obs.m);
         std::printf("[ stalled  ] follower: '%s', robot speed %.3f m/s\n", obs.follower_state.c_str(), obs.speed);
       }
+      std::size_t states_before = 0;
+      {
+        std::lock_guard<std::mutex> lock(obs.m);
+        states_before = obs.follower_states.size();
+      }
       ::kill(mapper_pid, SIGCONT);
       ok = ok && wait_for("the repeat to resume", 120s, [&] { return obs.follower_state == "REPEATING" && obs.speed > 0.3; });
+      {
+        // What the follower went through on the way back (a backlog of old poses stops it too: max_pose_age).
+        std::lock_guard<std::mutex> lock(obs.m);
+        // When the stopped mapper's socket kept IMU messages of the stall's first moments, the resumed mapper
+        // publishes poses of where the robot was then: the follower must say "more than 0.50 s old", not steer
+        // on them (whether such a backlog forms depends on where the publisher dropped: not asserted).
+        for (std::size_t i = states_before; i < obs.follower_states.size(); ++i)
+          std::printf("[ resumed  ] follower: '%s'\n", obs.follower_states[i].c_str());
+      }
     }
   }
   ok = ok && wait_for("GOAL_REACHED", 300s, [&] { return obs.status == "GOAL_REACHED"; });
