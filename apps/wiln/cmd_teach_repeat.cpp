@@ -49,7 +49,7 @@ void print_summary(const char* phase, const wiln::closed_loop::RunOutcome& r) {
   std::printf("  cross-track median %.3f m, max %.3f m; localization error median %.3f m, p95 %.3f m, max %.3f m\n",
               s.cross_track_median_m, s.cross_track_max_m, s.localization_error_median_m, s.localization_error_p95_m,
               s.localization_error_max_m);
-  std::printf("  processing per sweep: median %.1f ms, p99 %.1f ms (one core)\n", s.processing_ms_median,
+  std::printf("  processing per sweep: median %.1f ms, p99 %.1f ms (wall clock)\n", s.processing_ms_median,
               s.processing_ms_p99);
   for (const auto& i : s.interventions) std::printf("  intervention at %.0f m: %s\n", i.distance_m, i.cause.c_str());
   if (!r.folder.empty()) std::printf("  run folder: %s\n", r.folder.string().c_str());

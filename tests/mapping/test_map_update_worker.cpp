@@ -1,17 +1,15 @@
 // The map jobs of a teach run on a worker thread (mapping.background_update): the map they build must be the one
-// the same calls build synchronously, bit for bit, and a failing job must be reported without losing the rest.
+// the same calls build synchronously, bit for bit, and a failing job must be reported (never thrown) without losing
+// the rest.
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <limits>
 #include <random>
-#include <thread>
 
 #include "synthetic_scans.hpp"
 #include "test_support.hpp"
-#include "wiln/core/error.hpp"
 #include "wiln/mapping/map_update_worker.hpp"
 #include "wiln/mapping/mapper.hpp"
 
@@ -93,6 +91,7 @@ TEST(MapUpdateWorker, BuildsTheMapTheSynchronousCallsBuild) {
     SCOPED_TRACE(background ? "background" : "on the calling thread");
     Mapper mapper(c, std::make_shared<InMemoryCellStorage>(), MapMode::Teach);
     MapUpdateWorker::Status status;
+    std::uint64_t version_before_destruction = 0;
     {
       MapUpdateWorker worker(mapper, background);
       for (std::size_t k = 0; k < jobs.size(); ++k) {
@@ -106,6 +105,7 @@ TEST(MapUpdateWorker, BuildsTheMapTheSynchronousCallsBuild) {
       }
       worker.drain();
       status = worker.status();
+      version_before_destruction = mapper.map_version();
       // The last jobs are queued again and left to the destructor, which must wait for them.
       worker.localize(jobs.back().T, 99.0);
       worker.update(jobs.back().scan, jobs.back().T, 0.95);
@@ -116,8 +116,9 @@ TEST(MapUpdateWorker, BuildsTheMapTheSynchronousCallsBuild) {
     EXPECT_EQ(status.map_points, direct.local_points());
     EXPECT_EQ(status.loaded_cells, static_cast<std::int64_t>(direct.loaded_cells()));
     EXPECT_GT(status.last_update.total_ms, 0.0);
-    // The destructor's extra update repeated the last scan at its pose: ρ admits almost nothing of it, and the
-    // maps still agree once the direct mapper does the same.
+    // The destructor ran the two jobs queued last: the map changed again (the dynamic filter saw the scan once
+    // more), and the maps still agree once the direct mapper does the same.
+    EXPECT_GT(mapper.map_version(), version_before_destruction);
     direct.localize(jobs.back().T);
     direct.update(jobs.back().scan, jobs.back().T, 0.95);
     direct.sync();
@@ -126,7 +127,7 @@ TEST(MapUpdateWorker, BuildsTheMapTheSynchronousCallsBuild) {
   }
 }
 
-TEST(MapUpdateWorker, AFailingJobIsReportedOnceByTheNextCallAndTheJobsAfterItRun) {
+TEST(MapUpdateWorker, AFailingJobIsReportedOnceAndTheJobsAfterItRun) {
   WILN_SEEDED_RNG();
   const test::Scene scene = test::yard_scene();
   test::ScanOptions so;
@@ -135,42 +136,36 @@ TEST(MapUpdateWorker, AFailingJobIsReportedOnceByTheNextCallAndTheJobsAfterItRun
   Isometry3 bad = good;
   bad.translation().x() = std::numeric_limits<double>::quiet_NaN();
   PointCloud scan = test::scan_scene(scene, good, rng, so);
-
-  // Synchronously the failing call itself throws.
-  {
-    Mapper mapper(small_config(), std::make_shared<InMemoryCellStorage>(), MapMode::Teach);
-    MapUpdateWorker worker(mapper, false);
-    EXPECT_THROW(worker.update(scan, bad, 1.0), Error);
-    EXPECT_NO_THROW(worker.update(scan, good, 1.0));
-    EXPECT_EQ(worker.status().admitted, 1);
-  }
-
-  Mapper mapper(small_config(), std::make_shared<InMemoryCellStorage>(), MapMode::Teach);
-  MapUpdateWorker worker(mapper, true);
   scan.stamp = 12.5;
-  auto expect_report = [](auto&& call) {
-    try {
-      call();
-      ADD_FAILURE() << "the failed map job was not reported";
-    } catch (const Error& e) {
-      const std::string m = e.what();
-      EXPECT_NE(m.find("map update of the sweep at t = 12.500 s"), std::string::npos) << m;
-      EXPECT_NE(m.find("T_map_sensor is not finite"), std::string::npos) << m;
-    }
-  };
-  worker.update(scan, bad, 1.0);  // queued: nothing to report yet
-  expect_report([&] { worker.drain(); });
-  EXPECT_NO_THROW(worker.drain());  // reported once
-  EXPECT_EQ(worker.status().completed, 1);
 
-  // Reported by the next update, which is queued all the same: its scan enters the map.
-  worker.update(scan, bad, 1.0);
-  for (int i = 0; i < 30000 && worker.status().completed < 2; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(1));
-  ASSERT_EQ(worker.status().completed, 2);
-  expect_report([&] { worker.update(scan, good, 1.0); });
-  EXPECT_NO_THROW(worker.drain());
-  EXPECT_EQ(worker.status().updates, 1);  // (the failed ones are not counted as updates)
-  EXPECT_EQ(worker.status().admitted, 1);
-  EXPECT_GT(worker.status().map_points, 100);
-  EXPECT_EQ(worker.status().map_points, mapper.local_points());
+  for (const bool background : {true, false}) {
+    SCOPED_TRACE(background ? "background" : "on the calling thread");
+    Mapper mapper(small_config(), std::make_shared<InMemoryCellStorage>(), MapMode::Teach);
+    MapUpdateWorker worker(mapper, background);
+    // Never thrown at the caller (who would lose the sweep in hand for another's failure).
+    EXPECT_NO_THROW(worker.update(scan, bad, 1.0));
+    EXPECT_NO_THROW(worker.update(scan, good, 1.0));
+    EXPECT_NO_THROW(worker.localize(bad, 13.0));
+    EXPECT_NO_THROW(worker.update(scan, bad, 1.0));
+    worker.drain();
+    const auto failure = worker.take_failure();
+    ASSERT_TRUE(failure.has_value());
+    EXPECT_NE(failure->find("map update of the sweep at t = 12.500 s"), std::string::npos) << *failure;
+    EXPECT_NE(failure->find("T_map_sensor is not finite"), std::string::npos) << *failure;
+    EXPECT_NE(failure->find("(and 2 later map jobs failed)"), std::string::npos) << *failure;
+    EXPECT_FALSE(worker.take_failure().has_value());  // once
+    // The good update between the failures ran; the failed ones are not updates.
+    const auto st = worker.status();
+    EXPECT_EQ(st.completed, 4);
+    EXPECT_EQ(st.updates, 1);
+    EXPECT_EQ(st.admitted, 1);
+    EXPECT_GT(st.map_points, 100);
+    EXPECT_EQ(st.map_points, mapper.local_points());
+    // A failing voxel-manager job names itself.
+    worker.localize(bad, 13.0);
+    worker.drain();
+    const auto second = worker.take_failure();
+    ASSERT_TRUE(second.has_value());
+    EXPECT_NE(second->find("voxel manager at the sweep at t = 13.000 s"), std::string::npos) << *second;
+  }
 }

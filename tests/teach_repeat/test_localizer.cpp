@@ -65,6 +65,30 @@ teach_repeat::LocalizerConfig jump_test_config() {
   return pipeline.localizer;
 }
 
+// IMU samples i·10 ms (from ≤ i ≤ to) of a robot at rest, wheels every 100 ms.
+void feed_at_rest(teach_repeat::Localizer& loc, int from, int to) {
+  for (int i = from; i <= to; ++i) {
+    prior::ImuSample s;
+    s.t = 0.01 * i;
+    s.accel = Eigen::Vector3d(0, 0, 9.81);
+    if (i % 10 == 0) loc.add_wheels(prior::WheelSample{s.t, 0.0, 0.0});
+    loc.add_imu(s);
+  }
+}
+
+// The sweep at t_sweep of a robot 0.3 m further on (x) than the prior says at t_pose: the lidar sees the map from
+// there. ICP must find the jump whether or not the localizer accepts it.
+teach_repeat::SweepLocalization localize_jumped(teach_repeat::Localizer& loc, const PointCloud& map,
+                                                const std::shared_ptr<const registration::Reference>& reference,
+                                                double t_pose, double t_sweep) {
+  const Isometry3 truth = Eigen::Translation3d(0.3, 0, 0) * loc.lidar_pose(t_pose);
+  PointCloud sweep = seen_from(map, truth, t_sweep);
+  auto out = loc.localize(sweep, reference);
+  EXPECT_TRUE(out.icp.usable()) << out.icp.message;
+  EXPECT_NEAR(out.jump_translation, 0.3, 0.03);
+  return out;
+}
+
 }  // namespace
 
 TEST(Localizer, ASweepThePriorCannotPlaceHasNoPose) {
@@ -132,25 +156,13 @@ TEST(Localizer, AJumpAfterThePriorWasBlindIsAcceptedWithinWhatTheRobotCouldMove)
     teach_repeat::LocalizerConfig config = jump_test_config();
     if (capped) config.checks.max_widening_translation = 0.1;  // 0.2 m in all: still below 0.3 m
     teach_repeat::Localizer loc(config);
-    auto feed = [&](int from, int to) {
-      for (int i = from; i <= to; ++i) {
-        prior::ImuSample s;
-        s.t = 0.01 * i;
-        s.accel = Eigen::Vector3d(0, 0, 9.81);
-        if (i % 10 == 0) loc.add_wheels(prior::WheelSample{s.t, 0.0, 0.0});
-        loc.add_imu(s);
-      }
-    };
-    feed(0, 100);
+    feed_at_rest(loc, 0, 100);
     loc.initialize(Isometry3::Identity(), 0.5);
-    if (!stall) feed(101, 300);
-    feed(301, 350);
-    // The robot is 0.3 m further on (x) than the prior says: the lidar sees the map from there.
-    const Isometry3 truth = Eigen::Translation3d(0.3, 0, 0) * loc.lidar_pose(0.5);
-    PointCloud sweep = seen_from(map, truth, 3.4);
-    const auto out = loc.localize(sweep, reference);
-    ASSERT_TRUE(out.icp.usable()) << out.icp.message;
-    EXPECT_NEAR(out.jump_translation, 0.3, 0.03);
+    if (!stall) feed_at_rest(loc, 101, 300);
+    feed_at_rest(loc, 301, 350);
+    const Isometry3 truth = Eigen::Translation3d(0.3, 0, 0) * loc.lidar_pose(0.5);  // (before the correction moves)
+    const auto out = localize_jumped(loc, map, reference, 0.5, 3.4);
+    if (!out.icp.usable()) continue;
     if (capped) {
       EXPECT_FALSE(out.accepted);
       EXPECT_NEAR(out.bound_translation, 0.2, 1e-9);
@@ -188,21 +200,11 @@ TEST(Localizer, ADeadReckonedPoseGivenAgainKeepsTheWidenedJumpBound) {
   for (const bool dead_reckoned : {true, false}) {
     SCOPED_TRACE(dead_reckoned ? "dead-reckoned pose" : "operator's pose");
     teach_repeat::Localizer loc(jump_test_config());
-    for (int i = 0; i <= 350; ++i) {
-      if (i > 100 && i <= 300) continue;  // the 2 s stall
-      prior::ImuSample s;
-      s.t = 0.01 * i;
-      s.accel = Eigen::Vector3d(0, 0, 9.81);
-      if (i % 10 == 0) loc.add_wheels(prior::WheelSample{s.t, 0.0, 0.0});
-      loc.add_imu(s);
-    }
+    feed_at_rest(loc, 0, 100);
+    feed_at_rest(loc, 301, 350);  // after a 2 s stall
     loc.initialize(Isometry3::Identity(), 0.5);
     loc.initialize(loc.robot_pose(3.4), 3.4, dead_reckoned);  // the same pose, given again after the stall
-    const Isometry3 truth = Eigen::Translation3d(0.3, 0, 0) * loc.lidar_pose(3.4);
-    PointCloud sweep = seen_from(map, truth, 3.4);
-    const auto out = loc.localize(sweep, reference);
-    ASSERT_TRUE(out.icp.usable()) << out.icp.message;
-    EXPECT_NEAR(out.jump_translation, 0.3, 0.03);
+    const auto out = localize_jumped(loc, map, reference, 3.4, 3.4);
     if (dead_reckoned) {
       EXPECT_GE(out.unseen.translation_blind_s, 2.0);
       EXPECT_TRUE(out.accepted) << out.cause;

@@ -256,9 +256,11 @@ class Mapper {
     teach_repeat::SweepLocalization loc;
     std::shared_ptr<const registration::Reference> reference;
     std::int64_t local_points = 0;
+    std::string map_error;
     try {
       if (teach_) {
         auto rec = teach_->process_sweep(std::move(sweep));
+        map_error = std::move(rec.map_error);  // an earlier sweep's map job (it names it); this sweep goes on
         loc = std::move(rec.localization);
         local_points = rec.local_map_points;
         reference = teach_->local_reference();
@@ -286,7 +288,11 @@ class Mapper {
       last_cause_ = loc.cause;
       ++rejected_;
     }
-    publish_diagnostics(stamp, loc, ms, local_points);
+    if (!map_error.empty()) {
+      ++errors_;
+      ROS_WARN_THROTTLE(1.0, "wiln_mapper: map: %s", map_error.c_str());
+    }
+    publish_diagnostics(stamp, loc, ms, local_points, map_error);
     if (reference && loc.t - last_map_t_ >= s_.local_map_period) {
       last_map_t_ = loc.t;
       publish_local_map(*reference, loc.t);
@@ -367,8 +373,10 @@ class Mapper {
     }
   }
 
+  // `map_error`: a teach's map job that failed since the previous sweep: a second status, "wiln_mapper: map",
+  // in the same message (the simulator's lock-step counts one message per sweep).
   void publish_diagnostics(double stamp, const teach_repeat::SweepLocalization& loc, double ms,
-                           std::int64_t local_points) {
+                           std::int64_t local_points, const std::string& map_error) {
     rosmsg::DiagnosticArray a;
     a.header.stamp = rosmsg::to_ros_time(std::max(stamp, 1e-6), "diagnostics");
     rosmsg::DiagnosticStatus st;
@@ -408,6 +416,14 @@ class Mapper {
     num("rejected_sweeps", static_cast<double>(rejected_));
     num("errors", static_cast<double>(errors_));
     a.status.push_back(st);
+    if (!map_error.empty()) {
+      rosmsg::DiagnosticStatus m;
+      m.name = "wiln_mapper: map";
+      m.hardware_id = s_.robot_frame;
+      m.level = rosmsg::DiagnosticStatus::ERROR;
+      m.message = map_error;
+      a.status.push_back(m);
+    }
     diag_pub_.publish(a);
   }
 
@@ -589,6 +605,7 @@ class Mapper {
     try {
       const std::int64_t sweeps = teach_->sweeps(), rejected = teach_->rejected_sweeps();
       const auto path = teach_->finish();
+      const auto map_failure = teach_->take_map_failure();
       teach_.reset();
       last_taught_ = teach_name_;
       publish_status();
@@ -597,6 +614,11 @@ class Mapper {
       std::snprintf(b, sizeof b, "map '%s' saved in %s: %zu reference poses, %.1f m, %lld sweeps (%lld rejected)",
                     teach_name_.c_str(), teach_db_.c_str(), path.size(), length, static_cast<long long>(sweeps),
                     static_cast<long long>(rejected));
+      if (map_failure) {
+        ROS_WARN("wiln_mapper: map: %s", map_failure->c_str());
+        return reply(res, true, std::string(b) + "; but map jobs failed during the teach (the map's metadata says "
+                                                 "so): " + *map_failure);
+      }
       return reply(res, true, b);
     } catch (const std::exception& e) {
       // The session's destructor keeps what was committed and marks the map incomplete (a replacement: the

@@ -49,6 +49,11 @@ class Follower {
   void on_watchdog(const ros::TimerEvent&) {
     if (!playing_) return;
     const ros::Time now = ros::Time::now();
+    const double since_stale = last_stale_pose_.isZero() ? -1.0 : (now - last_stale_pose_).toSec();
+    if (since_stale >= 0 && since_stale <= s_.localization_timeout) {
+      publish_cmd(0, 0);  // poses do come, too old: the state already says so (not "no pose")
+      return;
+    }
     if (last_pose_received_.isZero() || (now - last_pose_received_).toSec() > s_.localization_timeout) {
       publish_cmd(0, 0);
       char b[200];
@@ -95,6 +100,7 @@ class Follower {
     // steering on them is steering blind. They do not count as poses for the watchdog either.
     const double age = (now - m->header.stamp).toSec();
     if (s_.max_pose_age > 0 && age > s_.max_pose_age) {
+      last_stale_pose_ = now;
       if (!playing_) return;
       publish_cmd(0, 0);
       char b[200];
@@ -104,6 +110,7 @@ class Follower {
       return;
     }
     last_pose_received_ = now;
+    last_stale_pose_ = ros::Time();  // fresh again: the watchdog judges by the fresh poses alone
     if (!playing_ || !controller_) return;
     const double t = rosmsg::seconds(m->header.stamp);
     const Isometry3 pose = rosmsg::pose_of(m->pose.pose);
@@ -186,6 +193,7 @@ class Follower {
     driven_.header.frame_id = s_.map_frame;
     playing_ = true;
     last_pose_received_ = ros::Time::now();  // the watchdog counts from the start
+    last_stale_pose_ = ros::Time();
     set_state("REPEATING");
     return reply(res, true, "repeating the loaded path (" + std::to_string(controller_->path().size()) + " poses, " +
                                 std::to_string(controller_->path().length()) + " m)");
@@ -204,7 +212,7 @@ class Follower {
   ros::Subscriber path_sub_, pose_sub_, icp_sub_;
   std::vector<ros::ServiceServer> services_;
   ros::Timer watchdog_;
-  ros::Time last_pose_received_;
+  ros::Time last_pose_received_, last_stale_pose_;
   std::unique_ptr<control::OrthogonalExponentialController> controller_;
   rosmsg::Path planned_, driven_;
   bool playing_ = false;

@@ -26,7 +26,8 @@ struct SweepRecord {
   // Closed-loop runs in the simulator also know:
   double cross_track_true = kUnknown;      // m, the true pose against the taught true path (what hits trees)
   int accepted = -1;                       // 1 localization accepted, 0 rejected, −1 unknown
-  double map_update_ms = kUnknown;         // teach: insertion + normals + dynamic filter
+  double map_update_ms = kUnknown;         // teach: insertion + normals + dynamic filter (teach_repeat::SweepRecord's:
+                                           // with the background update, one that completed during this sweep)
   double local_map_points = kUnknown;      // points in RAM (the voxel manager's local map)
 };
 

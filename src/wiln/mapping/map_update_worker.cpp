@@ -5,7 +5,6 @@
 #include <memory>
 #include <utility>
 
-#include "wiln/core/error.hpp"
 
 namespace wiln::mapping {
 
@@ -52,32 +51,61 @@ void MapUpdateWorker::run_job(Job& job, Status& st) const {
   st.loaded_cells = static_cast<std::int64_t>(mapper_.loaded_cells());
 }
 
+// Runs one job (on whichever thread): the status it leaves, or the failure, recorded under the lock.
+void MapUpdateWorker::execute(Job& job) {
+  Status st;
+  {
+    std::lock_guard lock(mutex_);
+    st = status_;
+  }
+  bool failed = false;
+  std::string message;
+  try {
+    run_job(job, st);
+  } catch (const std::exception& e) {
+    failed = true;
+    try {
+      message = job.what + ": " + e.what();
+    } catch (...) {  // no memory for the message: the count still says it
+    }
+  } catch (...) {
+    failed = true;
+    try {
+      message = job.what + ": unknown failure";
+    } catch (...) {
+    }
+  }
+  std::lock_guard lock(mutex_);
+  if (failed) {
+    try {  // what the map holds now (a failed update may have changed part of it)
+      st.map_points = mapper_.local_points();
+      st.loaded_cells = static_cast<std::int64_t>(mapper_.loaded_cells());
+    } catch (...) {
+    }
+    if (!failure_ && !message.empty())
+      failure_ = std::move(message);
+    else
+      ++later_failures_;  // reported as a count: most likely it follows from the first (or had no message)
+  }
+  ++st.completed;
+  status_ = st;
+}
+
 void MapUpdateWorker::submit(Job job) {
   if (!background_) {
-    Status st = status_;
-    ++st.completed;
-    try {
-      run_job(job, st);
-    } catch (...) {
-      ++status_.completed;  // a job that throws counts as done, as in the background
-      throw;
-    }
-    status_ = st;
+    execute(job);
     return;
   }
   std::unique_lock lock(mutex_);
   cv_room_.wait(lock, [&] { return queue_.empty(); });
   queue_.push_back(std::move(job));
   cv_work_.notify_one();
-  // Queued first, thrown after: the jobs after a failure run, as the same calls made synchronously would.
-  rethrow_pending();
 }
 
 void MapUpdateWorker::drain() {
   if (!background_) return;
   std::unique_lock lock(mutex_);
   cv_room_.wait(lock, [&] { return queue_.empty() && !running_; });
-  rethrow_pending();
 }
 
 MapUpdateWorker::Status MapUpdateWorker::status() const {
@@ -85,21 +113,25 @@ MapUpdateWorker::Status MapUpdateWorker::status() const {
   return status_;
 }
 
-void MapUpdateWorker::rethrow_pending() {
-  if (!failure_) return;
+std::optional<std::string> MapUpdateWorker::take_failure() {
+  std::lock_guard lock(mutex_);
+  if (!failure_ && later_failures_ == 0) return std::nullopt;
+  if (!failure_) {  // none could be named (no memory for a message)
+    const std::int64_t n = std::exchange(later_failures_, 0);
+    return std::to_string(n) + " map job" + (n > 1 ? "s" : "") + " failed (no memory left for a message)";
+  }
   std::string message = std::move(*failure_);
-  failure_.reset();
   if (later_failures_ > 0)
     message += " (and " + std::to_string(later_failures_) + " later map job" + (later_failures_ > 1 ? "s" : "") +
                " failed)";
+  failure_.reset();
   later_failures_ = 0;
-  throw Error(message);
+  return message;
 }
 
 void MapUpdateWorker::worker() {
   for (;;) {
     Job job;
-    Status st;
     {
       std::unique_lock lock(mutex_);
       cv_work_.wait(lock, [&] { return stop_ || !queue_.empty(); });
@@ -107,29 +139,11 @@ void MapUpdateWorker::worker() {
       job = std::move(queue_.front());
       queue_.pop_front();
       running_ = true;
-      st = status_;
     }
     cv_room_.notify_all();
-    std::optional<std::string> failure;
-    try {
-      run_job(job, st);
-    } catch (const std::exception& e) {
-      failure = job.what + ": " + e.what();
-    } catch (...) {
-      failure = job.what + ": unknown failure";
-    }
+    execute(job);
     {
       std::lock_guard lock(mutex_);
-      if (failure) {
-        ++status_.completed;
-        if (!failure_)
-          failure_ = std::move(failure);
-        else
-          ++later_failures_;  // reported as a count: most likely it follows from the first
-      } else {
-        ++st.completed;
-        status_ = st;
-      }
       running_ = false;
     }
     cv_room_.notify_all();

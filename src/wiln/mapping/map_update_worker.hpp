@@ -10,8 +10,9 @@
 // scan still enters the map as the update condition decides and nothing is dropped. The map built is the one the
 // same calls made synchronously build (test MapUpdateWorker.BuildsTheMapTheSynchronousCallsBuild).
 //
-// A failing job (a storage error, a non-finite pose) is reported once, by the next call that queues or drains,
-// as a wiln::Error naming the sweep's stamp; the jobs after it still run, as they would have synchronously.
+// A failing job (a storage error, a non-finite pose) never throws at the caller, who would lose the sweep it is
+// handling for a failure of another: take_failure() returns its message once (naming the job's sweep, and how
+// many failed after it); the jobs after it still run, as they would have synchronously.
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
@@ -39,22 +40,23 @@ class MapUpdateWorker {
     std::int64_t loaded_cells = 0;
   };
 
-  // `background` false: every call runs its job at once on the calling thread (exceptions propagate directly).
+  // `background` false: every call runs its job at once on the calling thread (failures are collected the same).
   MapUpdateWorker(Mapper& mapper, bool background);
-  // Waits for the queued jobs; a failure among them is dropped (call drain() first to see it).
+  // Waits for the queued jobs (a failure among them not taken by then is dropped with the worker).
   ~MapUpdateWorker();
   MapUpdateWorker(const MapUpdateWorker&) = delete;
   MapUpdateWorker& operator=(const MapUpdateWorker&) = delete;
 
   bool background() const { return background_; }
-  // Each queues its job (blocking while one already waits) after rethrowing an earlier job's failure.
+  // Each queues its job, blocking while one already waits.
   void update(PointCloud scan, const Isometry3& T_map_sensor, std::optional<double> overlap);
   void localize(const Isometry3& T_map_sensor, double stamp);
   void checkpoint();
-  // Waits until every queued job is done (the mapper is then the caller's until its next call here); rethrows a
-  // failure not yet reported.
+  // Waits until every queued job is done (the mapper is then the caller's until its next call here).
   void drain();
   Status status() const;
+  // The first failed job's message since the last call, with the count of those that failed after it; once.
+  std::optional<std::string> take_failure();
 
  private:
   struct Job {
@@ -63,8 +65,8 @@ class MapUpdateWorker {
   };
   void submit(Job job);
   void run_job(Job& job, Status& status) const;
+  void execute(Job& job);
   void worker();
-  void rethrow_pending();  // caller holds mutex_; clears the failure it throws
 
   Mapper& mapper_;
   bool background_;

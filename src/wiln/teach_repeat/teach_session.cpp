@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <chrono>
 #include <limits>
+#include <optional>
+#include <string>
 
 #include "wiln/control/reference_path_recorder.hpp"
 #include "wiln/core/error.hpp"
@@ -33,6 +35,25 @@ struct TeachSession::State {
   control::ReferencePathRecorder recorder;
   std::int64_t sweeps = 0, rejected = 0;
   std::int64_t reported_updates = 0;  // map updates whose time a SweepRecord already carries
+  // Map jobs that failed during the teach: the first one's message and how many (kept in the map's metadata).
+  std::string first_map_failure;
+  std::int64_t map_failures = 0;
+  bool map_failure_taken = false;
+
+  // Takes the worker's failure, if any, into the teach's account; returns it.
+  std::optional<std::string> collect_map_failure() {
+    auto f = map_jobs.take_failure();
+    if (f) {
+      if (map_failures == 0) first_map_failure = *f;
+      ++map_failures;  // (one report may stand for several jobs: its message counts them)
+    }
+    return f;
+  }
+  void record_map_failures() {
+    if (map_failures == 0) return;
+    db.set_metadata(name, "map_update_failures", std::to_string(map_failures));
+    db.set_metadata(name, "map_update_failure", first_map_failure);
+  }
   bool finished = false;
   ReferenceTrajectory finished_path;  // what finish() decided, kept in case writing it fails
   // The path is recorded at the prior's rate (100 Hz), not once per sweep (12 cm apart at 1.25 m/s): d_ref =
@@ -108,7 +129,9 @@ TeachSession::~TeachSession() {
     } catch (...) {
     }
   };
-  attempt([&] { s_->map_jobs.drain(); });  // (every queued job has run when it returns or throws)
+  attempt([&] { s_->map_jobs.drain(); });
+  attempt([&] { s_->collect_map_failure(); });
+  attempt([&] { s_->record_map_failures(); });
   attempt([&] { s_->mapper.flush(); });
   attempt([&] { s_->save_path(s_->finished_path.empty() ? s_->recorder.committed() : s_->finished_path); });
   attempt([&] {
@@ -130,6 +153,23 @@ const ReferenceTrajectory& TeachSession::path_so_far() const { return s_->record
 const std::string& TeachSession::stored_name() const { return s_->name; }
 std::int64_t TeachSession::sweeps() const { return s_->sweeps; }
 std::int64_t TeachSession::rejected_sweeps() const { return s_->rejected; }
+std::optional<std::string> TeachSession::wait_for_map() {
+  s_->map_jobs.drain();
+  return s_->collect_map_failure();
+}
+std::optional<std::string> TeachSession::take_map_failure() {
+  auto& s = *s_;
+  s.map_jobs.drain();
+  s.collect_map_failure();
+  if (s.map_failures == 0 || s.map_failure_taken) return std::nullopt;
+  s.map_failure_taken = true;
+  return s.map_failures == 1 ? s.first_map_failure
+                             : s.first_map_failure + " (reported " + std::to_string(s.map_failures) + " times)";
+}
+std::int64_t TeachSession::map_updates() {
+  s_->map_jobs.drain();
+  return s_->map_jobs.status().admitted;
+}
 
 SweepRecord TeachSession::process_sweep(PointCloud sweep) {
   auto& s = *s_;
@@ -158,8 +198,8 @@ SweepRecord TeachSession::process_sweep(PointCloud sweep) {
     loc.cause.clear();
   }
   // The map jobs run in order behind the registration (in the background unless mapping.background_update is
-  // false); a job's failure surfaces here, from the call after it.
-  const auto t2 = std::chrono::steady_clock::now();
+  // false); a job's failure is carried by a later record (rec.map_error), never thrown at this sweep.
+  auto t2 = std::chrono::steady_clock::now();
   if (loc.accepted) {
     s.map_jobs.update(std::move(sweep), loc.map_lidar, first ? std::optional<double>() : loc.icp.overlap);
   } else {
@@ -169,17 +209,20 @@ SweepRecord TeachSession::process_sweep(PointCloud sweep) {
   rec.map_wait_ms = ms_between(t2, std::chrono::steady_clock::now());
   // The reference path continues through rejected sweeps (on the prior): the robot did drive there.
   if (loc.t > s.recorded_until) s.record_until(loc.t);
+  if (s.sweeps % kCheckpointSweeps == 0) {
+    t2 = std::chrono::steady_clock::now();
+    s.map_jobs.checkpoint();
+    rec.map_wait_ms += ms_between(t2, std::chrono::steady_clock::now());
+    s.save_path(s.recorder.committed());
+  }
   const auto status = s.map_jobs.status();
-  if (status.updates > s.reported_updates) {  // (in the background: normally the previous sweep's update)
+  if (status.updates > s.reported_updates) {  // in the background, one or two sweeps back
     s.reported_updates = status.updates;
     rec.map_update_ms = status.last_update.total_ms;
   }
   rec.local_map_points = status.map_points;
   rec.loaded_cells = status.loaded_cells;
-  if (s.sweeps % kCheckpointSweeps == 0) {
-    s.map_jobs.checkpoint();
-    s.save_path(s.recorder.committed());
-  }
+  if (auto failure = s.collect_map_failure()) rec.map_error = std::move(*failure);
   rec.processing_ms = ms_between(t0, std::chrono::steady_clock::now());
   return rec;
 }
@@ -188,6 +231,8 @@ ReferenceTrajectory TeachSession::finish(const ExtraTrajectories& extra) {
   auto& s = *s_;
   if (s.finished) throw Error("teach: finish() called twice");
   s.map_jobs.drain();
+  s.collect_map_failure();
+  s.record_map_failures();  // the map says so, and take_map_failure() returns it
   s.mapper.flush();
   s.finished_path = s.recorder.finish();  // (the recorder is empty now: the destructor saves this copy)
   const ReferenceTrajectory& path = s.finished_path;

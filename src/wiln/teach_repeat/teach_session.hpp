@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "wiln/core/point_cloud.hpp"
@@ -49,6 +50,14 @@ class TeachSession {
   using ExtraTrajectories =
       std::function<std::vector<std::pair<std::string, ReferenceTrajectory>>(const ReferenceTrajectory&)>;
   ReferenceTrajectory finish(const ExtraTrajectories& extra = {});
+  // Waits for the map jobs handed over so far; a failure among them not yet in a SweepRecord (a caller that
+  // must not commit a map missing a scan checks this before finish()).
+  std::optional<std::string> wait_for_map();
+  // After finish() (or at any time): the first map job that failed during the teach and how many reports there
+  // were, once; the map's metadata says the same (map_update_failures, map_update_failure).
+  std::optional<std::string> take_map_failure();
+  // Scans the map took so far (waits for the jobs handed over).
+  std::int64_t map_updates();
   // The newest ICP reference snapshot of the local map (null before the first sweep): what a ROS node publishes
   // as its local map.
   std::shared_ptr<const registration::Reference> local_reference() const;
