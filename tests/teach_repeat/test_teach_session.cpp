@@ -28,7 +28,10 @@ struct TempDir {
            ("wiln_teach_test_" + std::to_string(::getpid()) + "_" + std::to_string(std::random_device{}()));
     std::filesystem::create_directories(path);
   }
-  ~TempDir() { std::filesystem::remove_all(path); }
+  ~TempDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path, ec);
+  }
 };
 
 struct TeachResult {
@@ -116,10 +119,12 @@ TEST(TeachSession, TheMapUpdateInTheBackgroundTeachesWhatTheSynchronousOneTeache
   // Every accepted sweep entered the map (every_scan), in the background too: none dropped, none lost at the end.
   EXPECT_EQ(bg.map_updates, static_cast<std::int64_t>(bg.records.size()));
   EXPECT_EQ(sync.map_updates, static_cast<std::int64_t>(sync.records.size()));
-  // One record in two carries an update's time at the least; the synchronous teach's each its own.
+  // Update times reach the records: with one job waiting behind the running one, record k has seen at least
+  // k − 2 updates complete (a descheduled thread may make two records in a row see none); the synchronous
+  // teach's records each carry their own.
   std::size_t timed = 0;
   for (const auto& rec : bg.records) timed += std::isfinite(rec.map_update_ms) && rec.map_update_ms > 0;
-  EXPECT_GE(2 * timed, bg.records.size());
+  EXPECT_GE(3 * timed + 2, bg.records.size());
   for (const auto& rec : sync.records) EXPECT_GT(rec.map_update_ms, 0.0);
   // The same scans, poses millimetres apart (the snapshots differ): ρ and the dynamic filter decide a few points
   // otherwise.

@@ -260,7 +260,7 @@ class Mapper {
     try {
       if (teach_) {
         auto rec = teach_->process_sweep(std::move(sweep));
-        map_error = std::move(rec.map_error);  // an earlier sweep's map job (it names it); this sweep goes on
+        map_error = std::move(rec.map_error);  // this or an earlier sweep's map job (it names it); this one goes on
         loc = std::move(rec.localization);
         local_points = rec.local_map_points;
         reference = teach_->local_reference();

@@ -27,6 +27,7 @@ using detail::add_localization_error;
 using detail::add_controller_errors;
 using detail::project_truth;
 using detail::sweep_row;
+using detail::end_run_on_map_error;
 using detail::truth_in_local_map;
 
 namespace {
@@ -126,8 +127,7 @@ RunOutcome run_teach(const sim::World& base, const sim::SimConfig& sim_config,
     for (auto& sweep : out.sweeps) {
       if (!teach.started()) continue;
       auto rec = teach.process_sweep(std::move(sweep));
-      // A map that cannot be updated (the database failing) ends the run, as it always did.
-      if (!rec.map_error.empty()) throw Error("teach: " + rec.map_error);
+      end_run_on_map_error(rec);
       const double t = rec.localization.t;
       analysis::SweepRecord row = sweep_row(rec, t, odometer.total());
       add_localization_error(row, rec.localization, world_map.inverse() * truth.at(t));
@@ -141,8 +141,7 @@ RunOutcome run_teach(const sim::World& base, const sim::SimConfig& sim_config,
     }
   }
 
-  // A last map update that failed: the run ends before the map is committed (left marked incomplete).
-  if (auto failure = teach.wait_for_map()) throw Error("teach: " + *failure);
+  end_run_on_map_error(teach);
   // The ground truth of every kept reference pose (world frame), for the repeat's error measures.
   teach.finish([&](const ReferenceTrajectory& x_ref) {
     ReferenceTrajectory gt = x_ref;

@@ -113,7 +113,7 @@ struct Replay::State {
 
   void process_teach(PointCloud sweep) {
     auto rec = teach->process_sweep(std::move(sweep));
-    if (!rec.map_error.empty()) throw Error("teach: " + rec.map_error);  // the map cannot be updated: fatal
+    detail::end_run_on_map_error(rec);
     const double t = rec.localization.t;
     if (rec.localization.has_pose) step_distance(rec.localization.map_robot);
     analysis::SweepRecord row = detail::sweep_row(rec, t, odometer.total());
@@ -252,7 +252,7 @@ RunOutcome Replay::finish() {
   s_->finished = true;
   if (s_->teach) {
     const bool truth = !s_->truth.empty();
-    if (auto failure = s_->teach->wait_for_map()) throw Error("teach: " + *failure);  // before committing the map
+    detail::end_run_on_map_error(*s_->teach);
     s_->teach->finish([&](const ReferenceTrajectory& x_ref) {
       std::vector<std::pair<std::string, ReferenceTrajectory>> extra;
       if (!truth) return extra;

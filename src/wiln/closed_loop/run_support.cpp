@@ -4,6 +4,8 @@
 
 #include <Eigen/Geometry>
 
+#include "wiln/core/error.hpp"
+
 namespace wiln::closed_loop::detail {
 
 control::Projection project_truth(const control::ReferencePath& true_path, const control::Pose2D& robot,
@@ -26,6 +28,14 @@ void add_controller_errors(analysis::SweepRecord& row, const teach_repeat::Repea
   const auto& d = repeat.last_control().diagnostics;
   row.cross_track = d.cross_track;
   row.heading_error = d.theta_e;
+}
+
+void end_run_on_map_error(const teach_repeat::SweepRecord& rec) {
+  if (!rec.map_error.empty()) throw Error("teach: " + rec.map_error);
+}
+
+void end_run_on_map_error(teach_repeat::TeachSession& teach) {
+  if (auto failure = teach.wait_for_map()) throw Error("teach: " + *failure);
 }
 
 analysis::SweepRecord sweep_row(const teach_repeat::SweepRecord& rec, double t, double distance) {

@@ -15,6 +15,7 @@
 #include "wiln/core/transform.hpp"
 #include "wiln/teach_repeat/repeat_session.hpp"
 #include "wiln/teach_repeat/session.hpp"
+#include "wiln/teach_repeat/teach_session.hpp"
 
 namespace wiln::closed_loop::detail {
 
@@ -77,6 +78,11 @@ void add_controller_errors(analysis::SweepRecord& row, const teach_repeat::Repea
 
 // The per-sweep CSV row of a processed sweep (localization, ICP, costs); the caller adds the errors it knows.
 analysis::SweepRecord sweep_row(const teach_repeat::SweepRecord& rec, double t, double distance);
+
+// A teach whose map cannot be updated (the database failing) ends the run: after a record that says so, and
+// before finish() would commit a map missing a scan (it stays marked incomplete). Throws wiln::Error.
+void end_run_on_map_error(const teach_repeat::SweepRecord& rec);
+void end_run_on_map_error(teach_repeat::TeachSession& teach);
 
 // Summary, wall time, and (when `out` is set) the run folder: sweeps.csv and summary.json.
 RunOutcome finish_run(const analysis::RunSeries& series, const std::filesystem::path& out, const std::string& map,

@@ -1,10 +1,9 @@
 #include "wiln/mapping/map_update_worker.hpp"
 
 #include <cstdio>
-#include <string>
 #include <memory>
+#include <string>
 #include <utility>
-
 
 namespace wiln::mapping {
 
@@ -45,10 +44,14 @@ void MapUpdateWorker::checkpoint() {
   submit({[this](Status&) { mapper_.checkpoint(); }, "map checkpoint"});
 }
 
-void MapUpdateWorker::run_job(Job& job, Status& st) const {
-  job.run(st);
+void MapUpdateWorker::sample_map(Status& st) const {
   st.map_points = mapper_.local_points();
   st.loaded_cells = static_cast<std::int64_t>(mapper_.loaded_cells());
+}
+
+void MapUpdateWorker::run_job(Job& job, Status& st) const {
+  job.run(st);
+  sample_map(st);
 }
 
 // Runs one job (on whichever thread): the status it leaves, or the failure, recorded under the lock.
@@ -78,8 +81,7 @@ void MapUpdateWorker::execute(Job& job) {
   std::lock_guard lock(mutex_);
   if (failed) {
     try {  // what the map holds now (a failed update may have changed part of it)
-      st.map_points = mapper_.local_points();
-      st.loaded_cells = static_cast<std::int64_t>(mapper_.loaded_cells());
+      sample_map(st);
     } catch (...) {
     }
     if (!failure_ && !message.empty())

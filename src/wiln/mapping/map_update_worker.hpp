@@ -2,7 +2,8 @@
 // Runs a teach's map jobs (Mapper::update for registered scans, Mapper::localize for sweeps that do not enter the
 // map, checkpoints) in their order on a worker thread, so that the next sweep's registration runs while the map
 // absorbs the previous one (docs/mapping.md, "Map updates off the pose path"). Registration never reads the local
-// map itself, only the latest reference snapshot, so nothing waits for the map but the next map job.
+// map itself, only the latest reference snapshot, so nothing waits for the map but the next map job (and, at the
+// start, the sweep after the founding scan, until the first snapshot exists).
 // norlab_icp_mapper also updates its map in a thread, but holds a lock that blocks localization meanwhile
 // (issue 4 lists it as a defect to avoid).
 //
@@ -47,7 +48,6 @@ class MapUpdateWorker {
   MapUpdateWorker(const MapUpdateWorker&) = delete;
   MapUpdateWorker& operator=(const MapUpdateWorker&) = delete;
 
-  bool background() const { return background_; }
   // Each queues its job, blocking while one already waits.
   void update(PointCloud scan, const Isometry3& T_map_sensor, std::optional<double> overlap);
   void localize(const Isometry3& T_map_sensor, double stamp);
@@ -64,6 +64,7 @@ class MapUpdateWorker {
     std::string what;  // "map update of the sweep at t = …" (error messages)
   };
   void submit(Job job);
+  void sample_map(Status& status) const;  // map_points, loaded_cells
   void run_job(Job& job, Status& status) const;
   void execute(Job& job);
   void worker();

@@ -16,7 +16,8 @@ struct SweepRecord {
   double map_update_ms = std::numeric_limits<double>::quiet_NaN();
   double map_wait_ms = 0;       // teach: handing the sweep (and a checkpoint) to the map: waiting for its jobs
   std::string map_error;        // teach: a map job that failed since the previous record (it names its sweep)
-  double reference_ms = 0;      // getting the local map's ICP reference (teach: waiting for the founding update)
+  double reference_ms = 0;      // getting the local map's ICP reference (teach: waiting for the founding update and
+                                // the first snapshot)
   double processing_ms = 0;     // the whole call, wall clock: deskew + ICP (+ the map update unless in the background)
   std::int64_t local_map_points = 0;  // teach: after the latest completed map job
   std::int64_t loaded_cells = 0;

@@ -39,6 +39,7 @@ struct TeachSession::State {
   std::string first_map_failure;
   std::int64_t map_failures = 0;
   bool map_failure_taken = false;
+  std::int64_t map_failures_recorded = 0;  // in the metadata
 
   // Takes the worker's failure, if any, into the teach's account; returns it.
   std::optional<std::string> collect_map_failure() {
@@ -49,10 +50,16 @@ struct TeachSession::State {
     }
     return f;
   }
+  // Waits for every map job handed over; takes a failure among them into the account.
+  std::optional<std::string> settle_map() {
+    map_jobs.drain();
+    return collect_map_failure();
+  }
   void record_map_failures() {
-    if (map_failures == 0) return;
+    if (map_failures == 0 || map_failures_recorded == map_failures) return;
     db.set_metadata(name, "map_update_failures", std::to_string(map_failures));
     db.set_metadata(name, "map_update_failure", first_map_failure);
+    map_failures_recorded = map_failures;
   }
   bool finished = false;
   ReferenceTrajectory finished_path;  // what finish() decided, kept in case writing it fails
@@ -129,8 +136,7 @@ TeachSession::~TeachSession() {
     } catch (...) {
     }
   };
-  attempt([&] { s_->map_jobs.drain(); });
-  attempt([&] { s_->collect_map_failure(); });
+  attempt([&] { s_->settle_map(); });
   attempt([&] { s_->record_map_failures(); });
   attempt([&] { s_->mapper.flush(); });
   attempt([&] { s_->save_path(s_->finished_path.empty() ? s_->recorder.committed() : s_->finished_path); });
@@ -154,13 +160,11 @@ const std::string& TeachSession::stored_name() const { return s_->name; }
 std::int64_t TeachSession::sweeps() const { return s_->sweeps; }
 std::int64_t TeachSession::rejected_sweeps() const { return s_->rejected; }
 std::optional<std::string> TeachSession::wait_for_map() {
-  s_->map_jobs.drain();
-  return s_->collect_map_failure();
+  return s_->settle_map();
 }
 std::optional<std::string> TeachSession::take_map_failure() {
   auto& s = *s_;
-  s.map_jobs.drain();
-  s.collect_map_failure();
+  s.settle_map();
   if (s.map_failures == 0 || s.map_failure_taken) return std::nullopt;
   s.map_failure_taken = true;
   return s.map_failures == 1 ? s.first_map_failure
@@ -198,7 +202,7 @@ SweepRecord TeachSession::process_sweep(PointCloud sweep) {
     loc.cause.clear();
   }
   // The map jobs run in order behind the registration (in the background unless mapping.background_update is
-  // false); a job's failure is carried by a later record (rec.map_error), never thrown at this sweep.
+  // false); a job's failure is carried by this record or a later one (rec.map_error), never thrown at this sweep.
   auto t2 = std::chrono::steady_clock::now();
   if (loc.accepted) {
     s.map_jobs.update(std::move(sweep), loc.map_lidar, first ? std::optional<double>() : loc.icp.overlap);
@@ -230,8 +234,7 @@ SweepRecord TeachSession::process_sweep(PointCloud sweep) {
 ReferenceTrajectory TeachSession::finish(const ExtraTrajectories& extra) {
   auto& s = *s_;
   if (s.finished) throw Error("teach: finish() called twice");
-  s.map_jobs.drain();
-  s.collect_map_failure();
+  s.settle_map();
   s.record_map_failures();  // the map says so, and take_map_failure() returns it
   s.mapper.flush();
   s.finished_path = s.recorder.finish();  // (the recorder is empty now: the destructor saves this copy)

@@ -446,8 +446,8 @@ TEST(RosNodes, TeachThroughServicesThenRepeatAgainstGroundTruth) {
         // What the follower went through on the way back (a backlog of old poses stops it too: max_pose_age).
         std::lock_guard<std::mutex> lock(obs.m);
         // When the stopped mapper's socket kept IMU messages of the stall's first moments, the resumed mapper
-        // publishes poses of where the robot was then: the follower must say "more than 0.50 s old", not steer
-        // on them (whether such a backlog forms depends on where the publisher dropped: not asserted).
+        // publishes poses of where the robot was then, which the follower refuses ("more than 0.50 s old").
+        // Printed, not asserted: whether such a backlog forms depends on where the publisher dropped.
         for (std::size_t i = states_before; i < obs.follower_states.size(); ++i)
           std::printf("[ resumed  ] follower: '%s'\n", obs.follower_states[i].c_str());
       }
